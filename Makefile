@@ -1,0 +1,96 @@
+# vlmm: the two commands are `make figures` and `make test`; each builds .venv
+# first when it is missing or older than requirements.txt / pyproject.toml.
+SHELL := /bin/bash
+.SHELLFLAGS := -eu -o pipefail -c
+.DELETE_ON_ERROR:
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+export PYTHONHASHSEED := 0
+export MPLBACKEND := Agg
+export VTK_DEFAULT_OPENGL_WINDOW := vtkEGLRenderWindow
+export TQDM_DISABLE := 1
+# Every notebook and test sees the same thread count, so timings in `make bench`
+# are comparable and BLAS reductions are done the same way every run.
+export OMP_NUM_THREADS := 1
+export OPENBLAS_NUM_THREADS := 1
+
+LIB := $(wildcard vlmm/*.py vlmm/*/*.py)
+SYNTH := $(wildcard vlmm/synthetic/*.py) vlmm/tracking.py vlmm/datasets.py
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]-*.ipynb))
+# The data files `datasets.load` reads; `make data` writes them all at once.
+DATA := synthetic_data/manifest.json
+EXECUTE := $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
+	--ExecutePreprocessor.timeout=600 \
+	--ExecutePreprocessor.record_timing=False \
+	--ExecutePreprocessor.store_widget_state=False
+NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env \
+	--nbval-sanitize-with notebooks/sanitize.cfg
+
+.PHONY: all figures data test unit nbval bench lab scrub clean venv
+all: figures
+
+venv: $(STAMP)
+$(STAMP): requirements.txt pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+	touch $@
+
+# ---- data -------------------------------------------------------------------
+data: $(DATA)
+$(DATA): $(SYNTH) | $(STAMP)
+	$(BIN)/python -m vlmm.datasets --regenerate
+	touch $@
+
+# ---- figures: one rule per notebook, its figures as a grouped target ----------
+# A notebook's figures depend on the notebook, the data and the library; the
+# recipe executes the notebook top to bottom in place, then touches its figures
+# so they are newer than the rewritten notebook and a second run does nothing.
+define notebook_rule
+$(2) &: $(1) $(DATA) $(LIB) $(3) | $(STAMP)
+	$(EXECUTE) $(1)
+	touch $(2)
+endef
+
+FIG00 := figures/fig00_states_vs_memory.png figures/fig00_pfsa.png
+$(eval $(call notebook_rule,notebooks/00-vlmm-primer.ipynb,$(FIG00),))
+
+FIGURES := $(FIG00)
+figures: $(FIGURES)
+
+# ---- tests --------------------------------------------------------------------
+# Unit and property tests, then strict nbval over every notebook. nbval writes
+# the figures it regenerates to .tmp/figures (never over the committed ones);
+# the last step compares them with the committed figures and CSVs.
+REGEN := $(CURDIR)/.tmp/figures
+test: $(STAMP)
+	$(BIN)/python -m pytest tests vlmm --doctest-modules
+	rm -rf $(REGEN) && mkdir -p $(REGEN)
+	VLMM_FIGURES=$(REGEN) $(NBVAL) $(NOTEBOOKS)
+	VLMM_REGENERATED=$(REGEN) $(BIN)/python -m pytest tests/test_reproducible.py -k regenerated
+
+unit: $(STAMP)
+	$(BIN)/python -m pytest tests vlmm --doctest-modules
+
+nbval: $(STAMP)
+	mkdir -p $(REGEN)
+	VLMM_FIGURES=$(REGEN) $(NBVAL) $(NOTEBOOKS)
+
+bench: $(STAMP)
+	$(BIN)/python bench/bench_vlmm.py
+
+lab: $(STAMP)
+	$(BIN)/jupyter lab notebooks
+
+# Strip noise from notebooks but keep outputs and counts (pyro's `make scrub`).
+scrub: $(STAMP)
+	$(BIN)/nbstripout --keep-output --keep-count $(NOTEBOOKS)
+
+# Caches only: committed figures, data and notebooks are never removed.
+clean:
+	rm -rf .tmp .pytest_cache .hypothesis build dist *.egg-info
+	find . -path ./.venv -prune -o \( -name __pycache__ -o -name .ipynb_checkpoints \) -type d -print0 \
+		| xargs -0 rm -rf
