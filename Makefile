@@ -58,7 +58,11 @@ endef
 FIG00 := figures/fig00_states_vs_memory.png figures/fig00_pfsa.png
 $(eval $(call notebook_rule,notebooks/00-vlmm-primer.ipynb,$(FIG00),))
 
-FIGURES := $(FIG00)
+FIG01 := figures/fig01a_shape_representation.png figures/fig01b_routine_2d.png \
+	figures/fig02_routine_3d.png
+$(eval $(call notebook_rule,notebooks/01-synthetic-data.ipynb,$(FIG01),))
+
+FIGURES := $(FIG00) $(FIG01)
 figures: $(FIGURES)
 
 # ---- tests --------------------------------------------------------------------

@@ -25,6 +25,7 @@ def atomic_path(path, suffix=None):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o644)  # mkstemp makes files private; data and figures are not
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -57,3 +58,30 @@ def savefig(fig, path, **kwargs) -> None:
     metadata = {"Software": None}
     with atomic_path(path) as tmp:
         fig.savefig(tmp, metadata=metadata, **kwargs)
+
+
+def write_npz(path, arrays) -> None:
+    """Write arrays as a compressed ``.npz`` that is byte-identical run to run.
+
+    ``numpy.savez_compressed`` stamps each member with the current time; here
+    every member gets the same fixed timestamp, in sorted name order.
+    """
+    import zipfile
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name in sorted(arrays):
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.asarray(arrays[name]), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, member.getvalue(), compresslevel=6)
+    write_bytes(path, buf.getvalue())
+
+
+def sha256(path) -> str:
+    import hashlib
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()

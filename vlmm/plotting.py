@@ -122,3 +122,117 @@ def memory_histogram(ax, lengths, max_memory, title=None, color="C0"):
     if title:
         ax.set_title(title)
     return counts
+
+
+# Movement colours shared by every figure.
+MOVEMENT_COLOURS = {"A": "#4c72b0", "B": "#dd8452", "S": "#55a868",
+                    "E1": "#4c72b0", "E2": "#dd8452", "E3": "#c44e52"}
+
+
+def silhouette(ax, control, color="0.25", alpha=1.0, offset=(0.0, 0.0), edge=None, lw=0.6):
+    """Fill the closed B-spline contour with the given control points.
+
+    Parameters
+    ----------
+    control : ndarray, shape (n_control, 2) or (2 * n_control,)
+        Control points (x, y), or a configuration vector C_t; y points down,
+        as in the image the contour came from.
+    """
+    from .tracking import bspline_curve
+    pts = bspline_curve(np.asarray(control, float).reshape(-1, 2), 160) + np.asarray(offset)
+    ax.fill(pts[:, 0], pts[:, 1], color=color, alpha=alpha, lw=lw, ec=edge or "none")
+    return pts
+
+
+def routine_timeline(ax, labels, fps, y=0.0, height=1.0):
+    """A coloured bar per movement block along a time axis in seconds."""
+    labels = np.asarray(labels)
+    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    starts = np.concatenate([[0], change])
+    ends = np.concatenate([change, [labels.size]])
+    for s, e in zip(starts, ends):
+        ax.add_patch(plt.Rectangle((s / fps, y), (e - s) / fps, height,
+                                   color=MOVEMENT_COLOURS.get(labels[s], "0.6"), lw=0))
+        ax.text((s + e) / 2 / fps, y + height / 2, labels[s], ha="center", va="center",
+                color="white", fontsize=8, fontweight="bold")
+    ax.set_xlim(0, labels.size / fps)
+    return starts, ends
+
+
+def block_extremes(C, labels):
+    """For each movement block, the frame farthest from the block's first frame.
+
+    A movement's extreme pose, for drawing "key poses" above a timeline.
+    """
+    labels = np.asarray(labels)
+    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    starts = np.concatenate([[0], change])
+    ends = np.concatenate([change, [labels.size]])
+    out = []
+    for s, e in zip(starts, ends):
+        # The first repetition only: up to the next return near the start pose.
+        d = np.linalg.norm(C[s:e] - C[s], axis=1)
+        first = max(2, int(np.argmax(d > 0.5 * d.max())))
+        back = np.flatnonzero(d[first:] < 0.25 * d.max())
+        stop = first + (back[0] if back.size else e - s - first)
+        out.append(s + int(np.argmax(d[:max(stop, 1)])))
+    return np.array(out)
+
+
+def shape_representation(frame, background, control, n_control=32):
+    """Figure 1(a): a video frame (i) beside its tracked shape (ii).
+
+    (ii) shows the boundary found by segmentation, the closed B-spline fitted
+    to it, its control points (numbered from the reference control point, in
+    the consistent direction) and the reference point at the top of the head.
+    """
+    from . import tracking
+    boundary = tracking.outer_boundary(tracking.segment(frame, background))
+    ref = boundary[tracking.reference_point(boundary)]
+    curve = tracking.bspline_curve(control, 400)
+    fig, (a, b) = plt.subplots(1, 2, figsize=(7.2, 3.8))
+    a.imshow(frame, cmap="gray", vmin=0, vmax=255)
+    a.set_title("(i) video frame")
+    b.plot(boundary[:, 0], boundary[:, 1], color="0.7", lw=3, label="segmented boundary")
+    b.plot(*np.vstack([curve, curve[:1]]).T, color="C3", lw=1.2, label="closed cubic B-spline")
+    b.plot(*np.vstack([control, control[:1]]).T, ":", color="C0", lw=0.7)
+    b.plot(control[:, 0], control[:, 1], "o", color="C0", ms=3.5, label=f"{n_control} control points")
+    for k in (0, 4, 8, 16, 24):
+        b.annotate(str(k + 1), control[k], textcoords="offset points", xytext=(4, 3), fontsize=7,
+                   color="C0")
+    b.plot(*ref, "*", color="C1", ms=12, mec="k", mew=0.5, label="reference point")
+    b.set_title("(ii) tracked shape")
+    for ax in (a, b):
+        ax.set_xlim(25, 175)
+        ax.set_ylim(195, 15)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    b.legend(loc="lower center", bbox_to_anchor=(0.5, -0.32), ncol=2, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def routine_with_poses(labels, fps, poses, frames, title, draw):
+    """A routine's timeline with key poses drawn above it (Figures 1(b) and 2).
+
+    ``draw(ax, pose)`` draws one key pose into its own small axes; ``frames``
+    are the frame indices of the poses.
+    """
+    n = len(poses)
+    fig = plt.figure(figsize=(9.5, 3.4))
+    bar = fig.add_axes([0.05, 0.12, 0.9, 0.14])
+    routine_timeline(bar, labels, fps)
+    bar.set_yticks([])
+    bar.set_xlabel("time (s)")
+    bar.spines["left"].set_visible(False)
+    width = 0.9 / n
+    for k, (pose, f) in enumerate(zip(poses, frames)):
+        ax = fig.add_axes([0.05 + k * width, 0.36, width * 0.96, 0.56])
+        draw(ax, pose)
+        ax.set_axis_off()
+        centre = 0.05 + (k + 0.5) * width
+        t = f / fps / (len(labels) / fps)
+        fig.add_artist(plt.Line2D([centre, 0.05 + 0.9 * t], [0.36, 0.26], lw=0.6, color="0.5"))
+    fig.suptitle(title, y=0.99)
+    return fig
