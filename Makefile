@@ -11,7 +11,6 @@ STAMP := $(VENV)/.installed
 export PYTHONHASHSEED := 0
 export MPLBACKEND := Agg
 export VTK_DEFAULT_OPENGL_WINDOW := vtkEGLRenderWindow
-export TQDM_DISABLE := 1
 # Every notebook and test sees the same thread count, so timings in `make bench`
 # are comparable and BLAS reductions are done the same way every run.
 export OMP_NUM_THREADS := 1
@@ -22,11 +21,11 @@ SYNTH := $(wildcard vlmm/synthetic/*.py) vlmm/tracking.py vlmm/datasets.py
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]-*.ipynb))
 # The data files `datasets.load` reads; `make data` writes them all at once.
 DATA := synthetic_data/manifest.json
-EXECUTE := $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
+EXECUTE := TQDM_DISABLE=1 $(BIN)/jupyter nbconvert --to notebook --execute --inplace \
 	--ExecutePreprocessor.timeout=600 \
 	--ExecutePreprocessor.record_timing=False \
 	--ExecutePreprocessor.store_widget_state=False
-NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env \
+NBVAL := TQDM_DISABLE=1 $(BIN)/python -m pytest --nbval --nbval-current-env \
 	--nbval-sanitize-with notebooks/sanitize.cfg
 
 .PHONY: all figures data test unit nbval bench lab scrub clean venv
@@ -62,7 +61,15 @@ FIG01 := figures/fig01a_shape_representation.png figures/fig01b_routine_2d.png \
 	figures/fig02_routine_3d.png
 $(eval $(call notebook_rule,notebooks/01-synthetic-data.ipynb,$(FIG01),))
 
-FIGURES := $(FIG00) $(FIG01)
+FIG02 := figures/fig03_memory_histograms.png figures/fig03_states.csv \
+	figures/synthesis_prototype_vlmm.png
+$(eval $(call notebook_rule,notebooks/02-prototype-vlmm.ipynb,$(FIG02),))
+
+FIG03 := figures/fig04_prediction_error.png figures/fig04_prediction_error.csv \
+	figures/fig07_extrapolation.png
+$(eval $(call notebook_rule,notebooks/03-prototype-prediction.ipynb,$(FIG03),))
+
+FIGURES := $(FIG00) $(FIG01) $(FIG02) $(FIG03)
 figures: $(FIGURES)
 
 # ---- tests --------------------------------------------------------------------

@@ -275,6 +275,18 @@ def blocks_of(labels, rep):
     return [(str(labels[s]), int(np.unique(rep[s:e]).size)) for s, e in zip(starts, ends)]
 
 
+def nearest_labels(C, sequences):
+    """The movement label of the nearest training frame (Euclidean in C) of each frame.
+
+    Labels generated behaviour with what it looks like, so the order of
+    movements in synthetic sequences can be measured.
+    """
+    from scipy.spatial import cKDTree
+    ref = np.vstack([s.C for s in sequences])
+    labels = np.concatenate([s.labels for s in sequences])
+    return labels[cKDTree(ref).query(np.asarray(C, float))[1]]
+
+
 def jump_ratio(C):
     """99th percentile over median of ||C_t - C_{t-1}||: large if the contour slips."""
     steps = np.linalg.norm(np.diff(np.asarray(C), axis=0), axis=1)

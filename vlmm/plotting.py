@@ -236,3 +236,69 @@ def routine_with_poses(labels, fps, poses, frames, title, draw):
         fig.add_artist(plt.Line2D([centre, 0.05 + 0.9 * t], [0.36, 0.26], lw=0.6, color="0.5"))
     fig.suptitle(title, y=0.99)
     return fig
+
+
+def contour_strip(ax, C, every=2, per_row=25, spacing=(0.42, 0.8), color="0.2", labels=None):
+    """Filled contours of a silhouette sequence, left to right, rows top to bottom.
+
+    Used for synthesis strips (Figure 9): frame ``i * every`` goes to row
+    ``i // per_row``, column ``i % per_row``. ``labels`` (one per frame, e.g.
+    the movement) colours each contour.
+    """
+    frames = np.arange(0, len(C), every)
+    for k, f in enumerate(frames):
+        row, col = divmod(k, per_row)
+        c = color if labels is None else MOVEMENT_COLOURS.get(str(labels[f]), color)
+        silhouette(ax, np.asarray(C[f]).reshape(-1, 2) - 0.5, color=c,
+                   offset=(col * spacing[0], row * spacing[1]))
+    rows = (len(frames) - 1) // per_row + 1
+    ax.set_xlim(-0.4, per_row * spacing[0])
+    ax.set_ylim(rows * spacing[1] - 0.4, -0.45)
+    ax.set_aspect("equal")
+    ax.axis("off")
+
+
+def prediction_error(ax, results, fps, every=5, title=None):
+    """E_T against T with mean ± mean absolute deviation bars (Figures 4 and 10).
+
+    ``results`` maps a label to a :class:`vlmm.prediction.PredictionError`.
+    Bars are drawn every ``every`` frames, staggered so they do not overlap.
+    """
+    for k, (label, r) in enumerate(results.items()):
+        line, = ax.plot(r.T, r.mean, lw=1.4, label=label)
+        sel = np.arange(k % every, r.T.size, every)
+        ax.errorbar(r.T[sel], r.mean[sel], yerr=r.mad[sel], fmt="none", ecolor=line.get_color(),
+                    elinewidth=0.8, capsize=2, alpha=0.8)
+    ax.set_xlabel(f"T (frames ahead, {fps} fps)")
+    ax.set_ylabel("mean error $E_T$")
+    ax.set_xlim(0, max(r.T[-1] for r in results.values()) + 1)
+    ax.set_ylim(bottom=0)
+    ax.legend(frameon=False)
+    if title:
+        ax.set_title(title)
+
+
+def extrapolation(axes, C, at, predicted, history=12, every=2):
+    """Figure 7: recent behaviour shaded by recency, and the extrapolation.
+
+    For each frame in ``at``: the filled contours of the last ``history``
+    frames (every ``every``-th), darkest oldest and lightest now, then the
+    extrapolated contours as outlines from red (next frame) to yellow.
+    """
+    cmap = plt.get_cmap("autumn")
+    for ax, t, pred in zip(axes, at, predicted):
+        past = list(range(max(t - history, 0), t + 1, every))
+        if past[-1] != t:
+            past.append(t)
+        for k, f in enumerate(past):
+            shade = 0.15 + 0.65 * k / max(len(past) - 1, 1)
+            silhouette(ax, C[f].reshape(-1, 2), color=str(shade))
+        for k, p in enumerate(pred):
+            if np.all(np.isfinite(p)):
+                from .tracking import bspline_curve
+                pts = bspline_curve(p.reshape(-1, 2), 160)
+                ax.plot(*np.vstack([pts, pts[:1]]).T, lw=0.8, color=cmap(k / max(len(pred) - 1, 1)))
+        ax.set_aspect("equal")
+        ax.invert_yaxis()
+        ax.axis("off")
+        ax.set_title(f"frame {t}", fontsize=8)
