@@ -69,7 +69,25 @@ FIG03 := figures/fig04_prediction_error.png figures/fig04_prediction_error.csv \
 	figures/fig07_extrapolation.png
 $(eval $(call notebook_rule,notebooks/03-prototype-prediction.ipynb,$(FIG03),))
 
-FIGURES := $(FIG00) $(FIG01) $(FIG02) $(FIG03)
+FIG04 := figures/fig05_hierarchical_model.png figures/fig05_structure.csv \
+	figures/fig08_memory_histograms_structured.png figures/fig08_states.csv
+$(eval $(call notebook_rule,notebooks/04-structured-model.ipynb,$(FIG04),))
+
+FIG05 := figures/fig09_synthesis_strips.png figures/fig09_order.csv \
+	figures/fig06_synthesized_humanoid.png figures/fig06_synthesized_humanoid.gif
+$(eval $(call notebook_rule,notebooks/05-structured-synthesis.ipynb,$(FIG05),))
+
+FIG06 := figures/fig10_prediction_error_structured.png figures/fig10_prediction_error.csv \
+	figures/fig07b_extrapolation_structured.png
+$(eval $(call notebook_rule,notebooks/06-structured-prediction.ipynb,$(FIG06),))
+
+# The table reads the CSVs notebooks 02-06 write.
+FIG07 := figures/table_paper_vs_replication.csv figures/table_paper_vs_replication.md
+$(eval $(call notebook_rule,notebooks/07-paper-vs-replication.ipynb,$(FIG07),\
+	figures/fig03_states.csv figures/fig04_prediction_error.csv figures/fig05_structure.csv \
+	figures/fig08_states.csv figures/fig09_order.csv figures/fig10_prediction_error.csv))
+
+FIGURES := $(FIG00) $(FIG01) $(FIG02) $(FIG03) $(FIG04) $(FIG05) $(FIG06) $(FIG07)
 figures: $(FIGURES)
 
 # ---- tests --------------------------------------------------------------------

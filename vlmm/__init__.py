@@ -7,8 +7,9 @@ from .configuration import augment
 from .interpolation import synthesise
 from .prediction import extrapolate, predictor_error
 from .prototypes import Prototypes, collapse_repeats
+from .structured import StructuredModel
 from .vlmm import VLMM
 
-__all__ = ["VLMM", "Prototypes", "augment", "collapse_repeats", "extrapolate", "predictor_error",
+__all__ = ["VLMM", "Prototypes", "StructuredModel", "augment", "collapse_repeats", "extrapolate", "predictor_error",
            "synthesise"]
 __version__ = "0.1.0"

@@ -17,7 +17,8 @@ from ._checks import check_array, check_int, check_rng
 
 # Bounds on δ (frames): two prototypes never take less than a tenth of a frame
 # or more than MAX_INTERVAL frames apart, whatever their speeds (equation 8
-# divides by the speeds, which may be zero at a rest pose).
+# divides by the speeds, which may be zero at a rest pose; 0/0, identical
+# knots at rest, takes the longest).
 MIN_INTERVAL = 0.1
 MAX_INTERVAL = 50.0
 
@@ -45,7 +46,8 @@ def intervals(C, Cdot):
     speed = np.linalg.norm(Cdot, axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         delta = 2.0 * step / (speed[..., 1:] + speed[..., :-1])
-    return np.clip(np.nan_to_num(delta, nan=MIN_INTERVAL, posinf=MAX_INTERVAL),
+    # 0/0: two identical knots, neither moving: the longest interval.
+    return np.clip(np.nan_to_num(delta, nan=MAX_INTERVAL, posinf=MAX_INTERVAL),
                    MIN_INTERVAL, MAX_INTERVAL)
 
 

@@ -46,13 +46,15 @@ def memory_label(memory, names=None):
     return " ".join(str(names[a]) if names is not None else str(a) for a in memory)
 
 
-def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3.0):
+def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3.0, states=None):
     """Draw a (small) VLMM's automaton, states in the order behaviour visits them.
 
     The empty memory (the initial state) sits in the middle. The states of the
     cycle that maximum-likelihood generation settles into lie clockwise on the
     outer ring, so a routine reads round the circle; the other states lie on
-    an inner ring in the order a seeded random walk first reaches them. Arrows are labelled
+    an inner ring in the order a seeded random walk first reaches them. When
+    that cycle holds less than half of the states, all lie on one circle in
+    the walk's order. Arrows are labelled
     with the token and its probability γ.
 
     Parameters
@@ -64,22 +66,33 @@ def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3
         A name for each symbol.
     min_prob : float
         Transitions with γ below this are not drawn.
+    states : sequence of int, optional
+        Draw only these states (and the transitions among them): "part of"
+        a larger automaton.
     """
-    states = model.states
+    show = set(range(model.n_states)) if states is None else {int(q) for q in states}
+    memories = model.states
     _, ml = model.generate(3 * model.n_states, mode="ml", return_states=True)
     tail = ml[model.n_states:]  # the walk has settled into its cycle by now
-    ring = list(dict.fromkeys(int(q) for q in tail if q != 0))
+    ring = [q for q in dict.fromkeys(int(q) for q in tail if q != 0) if q in show]
     _, walk = model.generate(50 * model.n_states, rng=0, start=0, return_states=True)
-    inner = [q for q in dict.fromkeys(int(q) for q in walk) if q != 0 and q not in ring]
-    inner += [q for q in range(1, model.n_states) if q not in ring and q not in inner]
-    pos = {0: (0.0, 0.0)}
+    inner = [q for q in dict.fromkeys(int(q) for q in walk) if q != 0 and q not in ring and q in show]
+    inner += [q for q in range(1, model.n_states) if q not in ring and q not in inner and q in show]
+    if len(ring) < 0.5 * (len(ring) + len(inner)):
+        # A short cycle would crowd everything else inside: one circle in visit order.
+        order = list(dict.fromkeys(int(q) for q in walk if q in show and q != 0))
+        ring = order + [q for q in ring + inner if q not in order]
+        inner = []
+    pos = {0: (0.0, 0.0)} if 0 in show else {}
     for members, r, phase in ((ring, radius, 0.0), (inner, 0.5 * radius, 0.5)):
         t = np.pi / 2 - 2 * np.pi * (np.arange(len(members)) + phase) / max(len(members), 1)
         pos.update({q: (r * np.cos(a), r * np.sin(a)) for q, a in zip(members, t)})
-    for i in range(model.n_states):
+    for i in pos:
         g = model.emission_probs(i)
         for a in np.flatnonzero(g > min_prob):
             j = model.transition(i, int(a))
+            if j not in pos:
+                continue
             label = f"{names[a] if names is not None else a}:{g[a]:.2f}"
             (x0, y0), (x1, y1) = pos[i], pos[j]
             if i == j:
@@ -103,7 +116,7 @@ def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3
                     bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))
     for i, (x, y) in pos.items():
         ax.add_patch(plt.Circle((x, y), node_size, fc="#dbe9f6" if i else "#fde0c5", ec="0.2", lw=0.8))
-        ax.text(x, y, memory_label(states[i], names), ha="center", va="center", fontsize=7.5)
+        ax.text(x, y, memory_label(memories[i], names), ha="center", va="center", fontsize=7.5)
     lim = radius + 1.0
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
@@ -302,3 +315,29 @@ def extrapolation(axes, C, at, predicted, history=12, every=2):
         ax.invert_yaxis()
         ax.axis("off")
         ax.set_title(f"frame {t}", fontsize=8)
+
+
+def template_strip(ax, model, template, key_names, spacing=0.45, color="0.25"):
+    """One atomic-behaviour template as a row of silhouettes, keys highlighted."""
+    C = model.prototypes.configuration
+    for k, p in enumerate(template):
+        is_key = model.key_of[p] >= 0
+        silhouette(ax, C[p].reshape(-1, 2) - 0.5, color="C3" if is_key else color,
+                   offset=(k * spacing, 0.0))
+        if is_key:
+            ax.text(k * spacing, 0.45, key_names[model.key_of[p]], ha="center", va="top", fontsize=8,
+                    color="C3")
+    ax.set_xlim(-0.3, max(len(template) * spacing, 2.5))
+    ax.set_ylim(0.5, -0.42)
+    ax.set_aspect("equal")
+    ax.axis("off")
+
+
+def humanoid_strip(images, ax, labels=None):
+    """Rendered humanoid frames side by side (Figure 6)."""
+    ax.imshow(np.hstack(images))
+    ax.axis("off")
+    if labels is not None:
+        w = images[0].shape[1]
+        for k, lab in enumerate(labels):
+            ax.text((k + 0.5) * w, images[0].shape[0] - 8, lab, ha="center", fontsize=7, color="0.3")

@@ -131,29 +131,41 @@ def interval_tables(prototypes, C, Cdot):
     with np.errstate(divide="ignore", invalid="ignore"):
         between = 2 * cdist(Cp, Cp) / (sp[:, None] + sp[None, :])
         from_frame = 2 * cdist(C, Cp) / (sf[:, None] + sp[None, :])
-    clip = lambda d: np.clip(np.nan_to_num(d, nan=MIN_INTERVAL, posinf=MAX_INTERVAL),  # noqa: E731
+    clip = lambda d: np.clip(np.nan_to_num(d, nan=MAX_INTERVAL, posinf=MAX_INTERVAL),  # noqa: E731
                              MIN_INTERVAL, MAX_INTERVAL)
     return clip(between), clip(from_frame)
 
 
-def knot_times(first_delta, tokens, between):
-    """Cumulative knot times (n_chains, S + 1) from the first δ and prototype pairs."""
+def knot_times(first_delta, tokens, between, pad=None):
+    """Cumulative knot times (n_chains, S + 1) from the first δ and prototype pairs.
+
+    ``pad`` (n_chains, S) marks padding tokens (repeats of a chain's last
+    token that only make the array rectangular): they take no time, so their
+    segments have zero length and are never evaluated.
+    """
     delta = np.column_stack([first_delta, between[tokens[:, :-1], tokens[:, 1:]]])
+    if pad is not None:
+        delta[pad] = 0.0
     return np.column_stack([np.zeros(tokens.shape[0]), np.cumsum(delta, axis=1)])
 
 
-def extend_chains(model, s0, tokens, times, need, between, rng, mode, max_rounds=20):
+MAX_TOKENS = 1024  # per chain: a chain still short of its horizon has no prediction beyond
+
+
+def extend_chains(model, s0, tokens, times, need, between, rng, mode):
     """Generate more tokens from states ``s0`` until ``times[:, -1] >= need``.
 
     ``tokens`` (n_chains, S) and ``times`` (n_chains, S + 1) are what each
     chain has so far; the arrays stay rectangular (every chain is extended,
-    only the short ones matter).
+    only the short ones matter), growing by half their width per round up to
+    :data:`MAX_TOKENS`.
     """
     state = s0
-    for _ in range(max_rounds):
+    while tokens.shape[1] < MAX_TOKENS:
         if np.all(times[:, -1] >= need):
             break
-        new, visited = model._run(state, max(tokens.shape[1], 16), rng, mode)
+        more = min(max(tokens.shape[1] // 2, 16), MAX_TOKENS - tokens.shape[1])
+        new, visited = model._run(state, more, rng, mode)
         d = np.column_stack([between[tokens[:, -1], new[:, 0]], between[new[:, :-1], new[:, 1:]]])
         times = np.hstack([times, times[:, -1:] + np.cumsum(d, axis=1)])
         tokens, state = np.hstack([tokens, new]), visited[:, -1]

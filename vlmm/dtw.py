@@ -1,0 +1,153 @@
+"""Dynamic time warping (Sakoe and Chiba 1978), as Section 4 of the paper uses it.
+
+Sequences are sequences of prototypes, so local costs are looked up in a
+table of distances between prototypes. The recursion
+
+    D[i, j] = c[i, j] + min(D[i-1, j-1], D[i-1, j], D[i, j-1])
+
+is evaluated one column j at a time. Within a column it is a running
+minimum: with a_i = min(D[i-1, j-1], D[i, j-1]) and S the cumulative sum of
+the column's costs, D[i, j] = S_i + min_{k <= i} (a_k - S_{k-1}), so a column
+is a few vectorised numpy operations, for many sequence pairs or templates at
+once.
+"""
+import numpy as np
+
+from ._checks import check_array
+
+
+def _column(prev, cost):
+    """DTW column from the previous column (None for the first) and local costs.
+
+    ``prev`` and ``cost`` have shape (..., n_rows); rows run along the last axis.
+    """
+    S = np.cumsum(cost, axis=-1)
+    if prev is None:
+        return S
+    a = prev.copy()
+    np.minimum(a[..., 1:], prev[..., :-1], out=a[..., 1:])
+    S_before = np.concatenate([np.zeros(S.shape[:-1] + (1,)), S[..., :-1]], axis=-1)
+    return S + np.minimum.accumulate(a - S_before, axis=-1)
+
+
+def dtw(a, b, table=None):
+    """DTW cost of aligning two sequences, the whole of each.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Either sequences of vectors, shape (n, D) and (m, D) (Euclidean local
+        cost), or sequences of indices into ``table``.
+    table : ndarray, shape (K, K), optional
+        Local cost between symbols i and j.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> dtw([[0.0], [1.0], [2.0]], [[0.0], [2.0]])
+    1.0
+    """
+    if table is None:
+        a, b = check_array(a, "a", ndim=2), check_array(b, "b", ndim=2)
+        cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
+    else:
+        cost = np.asarray(table)[np.asarray(a)[:, None], np.asarray(b)[None, :]]
+    col = None
+    for j in range(cost.shape[1]):
+        col = _column(col, cost[:, j])
+    return float(col[-1])
+
+
+def pairwise(sequences, table):
+    """DTW cost between every pair of symbol sequences, normalised by n + m.
+
+    Parameters
+    ----------
+    sequences : list of ndarray of int
+        Sequences of indices into ``table``.
+    table : ndarray, shape (K, K)
+        Local cost between symbols.
+
+    Returns
+    -------
+    ndarray, shape (n_sequences, n_sequences)
+        Symmetric, zero diagonal: D(a, b) / (len(a) + len(b)), the mean cost
+        per step, so long and short sequences are comparable.
+    """
+    n = len(sequences)
+    out = np.zeros((n, n))
+    if n < 2:
+        return out
+    i, j = np.triu_indices(n, k=1)
+    la = np.array([len(sequences[k]) for k in i])
+    lb = np.array([len(sequences[k]) for k in j])
+    A = np.zeros((i.size, la.max()), dtype=np.int64)
+    B = np.zeros((i.size, lb.max()), dtype=np.int64)
+    for p, (x, y) in enumerate(zip(i, j)):
+        A[p, :la[p]] = sequences[x]
+        B[p, :lb[p]] = sequences[y]
+    # Padding never matters: row r depends only on rows <= r, and each pair's
+    # result is read at its own last row and column.
+    final = np.empty(i.size)
+    col = None
+    for c in range(B.shape[1]):
+        col = _column(col, table[A, B[:, c][:, None]])
+        done = np.flatnonzero(lb == c + 1)
+        final[done] = col[done, la[done] - 1]
+    out[i, j] = out[j, i] = final / (la + lb)
+    return out
+
+
+class OpenEndDTW:
+    """Incremental open-end alignment of observations with several templates.
+
+    Each template is aligned, from its start, with the observations so far;
+    the template may stop anywhere (open end): the cost is
+    c_t = min_ξ D[ξ, t], and ξ is the position reached in the template
+    (Section 4.4 of the paper). :meth:`push` adds one observation, one DTW
+    column per template, so the work per observation does not grow with the
+    number of observations.
+
+    Parameters
+    ----------
+    templates : list of ndarray of int
+        Symbol sequences.
+    table : ndarray, shape (K, K)
+        Local cost between symbols.
+    """
+
+    def __init__(self, templates, table):
+        self.table = np.asarray(table, float)
+        self.lengths = np.array([len(t) for t in templates])
+        if self.lengths.size == 0 or self.lengths.min() < 1:
+            raise ValueError("templates must be a non-empty list of non-empty sequences")
+        self.tokens = np.zeros((len(templates), self.lengths.max()), dtype=np.int64)
+        for k, t in enumerate(templates):
+            self.tokens[k, :len(t)] = t
+        self._valid = np.arange(self.tokens.shape[1])[None, :] < self.lengths[:, None]
+        self.column = None
+        self.n_observed = 0
+
+    def copy(self):
+        """An independent copy (to explore observations that may be revised)."""
+        other = object.__new__(OpenEndDTW)
+        other.__dict__.update(self.__dict__)
+        other.column = None if self.column is None else self.column.copy()
+        return other
+
+    def push(self, symbol):
+        """Align one more observation; returns self."""
+        self.column = _column(self.column, self.table[self.tokens, symbol])
+        self.n_observed += 1
+        return self
+
+    def costs(self):
+        """(c_t, ξ) per template: the open-end cost and the template position reached."""
+        if self.column is None:
+            raise ValueError("no observation has been pushed")
+        masked = np.where(self._valid, self.column, np.inf)
+        xi = np.argmin(masked, axis=1)
+        return masked[np.arange(xi.size), xi], xi
