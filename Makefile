@@ -87,7 +87,10 @@ $(eval $(call notebook_rule,notebooks/07-paper-vs-replication.ipynb,$(FIG07),\
 	figures/fig03_states.csv figures/fig04_prediction_error.csv figures/fig05_structure.csv \
 	figures/fig08_states.csv figures/fig09_order.csv figures/fig10_prediction_error.csv))
 
-FIGURES := $(FIG00) $(FIG01) $(FIG02) $(FIG03) $(FIG04) $(FIG05) $(FIG06) $(FIG07)
+FIG08 := figures/fig11_selection_epsilon.png
+$(eval $(call notebook_rule,notebooks/08-model-selection.ipynb,$(FIG08),))
+
+FIGURES := $(FIG00) $(FIG01) $(FIG02) $(FIG03) $(FIG04) $(FIG05) $(FIG06) $(FIG07) $(FIG08)
 figures: $(FIGURES)
 
 # ---- tests --------------------------------------------------------------------

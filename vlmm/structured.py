@@ -309,6 +309,26 @@ class StructuredModel:
         for k in range(self.n_templates):
             self._tpl_pair.setdefault((rows[k][0], rows[k][1]), []).append(k)
 
+    def key_sequence(self, sequence):
+        """The key sequence of new data under this model's keys (repeats removed).
+
+        Parameters
+        ----------
+        sequence : Sequence or ndarray, shape (n_frames, d)
+
+        Returns
+        -------
+        ndarray of int
+            Keys (0 .. n_keys - 1) in the order they are visited; what M_k
+            would read (for held-out log-loss, say).
+        """
+        self._check_fitted()
+        (C,) = _as_arrays(sequence)
+        tokens, _ = collapse_repeats(self.prototypes.assign(self.prototypes.augment(C)))
+        keys = self.key_of[tokens]
+        keys = keys[keys >= 0]
+        return collapse_repeats(keys)[0] if keys.size else keys
+
     def _check_fitted(self):
         if self.high_level is None:
             raise RuntimeError("this StructuredModel is not fitted yet: call fit(prototypes, sequences)")
