@@ -28,7 +28,7 @@ EXECUTE := TQDM_DISABLE=1 $(BIN)/jupyter nbconvert --to notebook --execute --inp
 NBVAL := TQDM_DISABLE=1 $(BIN)/python -m pytest --nbval --nbval-current-env \
 	--nbval-sanitize-with notebooks/sanitize.cfg
 
-.PHONY: all figures data test unit nbval bench lab scrub clean venv
+.PHONY: all figures data test unit nbval bench readme lab scrub clean venv
 all: figures
 
 venv: $(STAMP)
@@ -113,6 +113,12 @@ nbval: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_vlmm.py
+	$(BIN)/python bench/bench_behaviour.py
+
+# Copy the generated tables (paper vs replication, benchmark, timings) into
+# README.md between their markers; a test checks they stay in sync.
+readme: $(STAMP)
+	$(BIN)/python -m vlmm._readme
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab notebooks

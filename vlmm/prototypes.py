@@ -8,7 +8,8 @@ Hogg 1996, a competitive-learning network). We use k-means with k-means++
 seeding, several restarts keeping the lowest distortion, and no empty
 prototypes (an emptied prototype is moved to the frame worst represented):
 the standard, well-understood form of the same objective, deterministic given
-the Generator.
+the Generator. Each restart gets 10 Lloyd iterations; the one with the lowest
+distortion is then iterated until no frame changes prototype.
 """
 import numpy as np
 from scipy import sparse
@@ -17,6 +18,9 @@ from scipy.spatial.distance import cdist
 
 from ._checks import check_array, check_float, check_int, check_rng
 from .configuration import _check_window, augment, split
+
+
+RESTART_ITER = 10  # Lloyd iterations per restart before the best one is refined
 
 
 def _kmeans_pp(X, k, rng):
@@ -78,9 +82,10 @@ class Prototypes:
         the same features from test data.
     rng : numpy.random.Generator, int or None
     n_init : int
-        Restarts; the one with the lowest distortion is kept.
+        Restarts (k-means++ seeds, 10 Lloyd iterations each); the one with the
+        lowest distortion is refined to convergence.
     max_iter : int
-        Lloyd iterations per restart at most (each stops when no frame
+        Lloyd iterations at most for that refinement (it stops when no frame
         changes prototype).
 
     Attributes
@@ -122,13 +127,15 @@ class Prototypes:
             raise ValueError("every sequence in F must have the same dimension")
         if X.shape[0] < self.n_prototypes:
             raise ValueError(f"{X.shape[0]} frames cannot make {self.n_prototypes} prototypes")
+        # Every restart is refined briefly; the best of them is refined to convergence.
         best = None
         for _ in range(self.n_init):
             centres, _, distortion = _lloyd(X, _kmeans_pp(X, self.n_prototypes, self.rng),
-                                            self.max_iter)
+                                            min(RESTART_ITER, self.max_iter))
             if best is None or distortion < best[1]:
                 best = (centres, distortion)
-        self.vectors, self.distortion = best
+        centres, _, distortion = _lloyd(X, best[0], self.max_iter)
+        self.vectors, self.distortion = centres, distortion
         self._tree = cKDTree(self.vectors)
         return self
 

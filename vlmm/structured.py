@@ -299,8 +299,6 @@ class StructuredModel:
         self._tpl_tokens = np.zeros((len(rows), self._tpl_len.max()), dtype=np.int64)
         for k, r in enumerate(rows):
             self._tpl_tokens[k, :len(r[3])] = r[3]
-        self._tpl_label = [self.atomic_behaviours[(r[0], r[1])].labels[r[2]] if r[2] >= 0 else None
-                           for r in rows]
         self._tpl_list = [r[3] for r in rows]
         real = np.arange(len(rows)) < self.n_templates
         self._from_key = [np.flatnonzero(real & (self._tpl_from == g)) for g in range(self.n_keys)]

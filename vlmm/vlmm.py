@@ -248,7 +248,6 @@ class VLMM:
         n_pst = p_parent.size
         p_count = np.add.reduceat(p_pair_count, p_ptr[:-1])
         p_distinct = np.diff(p_ptr)
-        self._pst = pst
 
         # States: every substring of a PST context. The PST is suffix-closed, so
         # those are the prefixes of PST contexts, and the length-n prefix of
