@@ -132,9 +132,9 @@ def main():
               "|---|---|---|---|---|---|---|"]
     src70 = ContextTreeSource.random(70, 6, rng)
     src10 = ContextTreeSource.random(10, 6, rng)
-    cases = [("|Σ|=70, 300k tokens, N=20", src70, 300_000, 20, True),
-             ("|Σ|=70, 1M tokens, N=20", src70, 1_000_000, 20, False),
-             ("|Σ|=10, 1M tokens, N=5", src10, 1_000_000, 5, True)]
+    cases = [("alphabet 70, 300k tokens, N=20", src70, 300_000, 20, True),
+             ("alphabet 70, 1M tokens, N=20", src70, 1_000_000, 20, False),
+             ("alphabet 10, 1M tokens, N=5", src10, 1_000_000, 5, True)]
     speed = {}
     for name, src, n, N, with_vlmc in cases:
         path = tmp / f"speed-{src.n_symbols}-{n}.npz"
@@ -158,7 +158,7 @@ def main():
     per_seq = np.array([src10.log_loss(s) for s in big])
     rate, rate_se = per_seq.mean(), per_seq.std(ddof=1) / np.sqrt(per_seq.size)
     lines += ["", "## Held-out log-loss on a variable-order source", "",
-              f"|Σ| = 10, context tree of depth {src10.depth} with {len(src10.contexts)} leaves; "
+              f"Alphabet of 10, context tree of depth {src10.depth} with {len(src10.contexts)} leaves; "
               "1M training tokens, 200k held-out. Entropy rate estimated on 10M fresh tokens: "
               f"**{rate:.4f} ± {rate_se:.4f}** bits/symbol; the source itself scores "
               f"**{source_test:.4f}** on the held-out tokens (the floor; excess = model - this).", "",

@@ -129,6 +129,17 @@ def test_predictor_error_on_a_known_shift():
     np.testing.assert_allclose(err.mean[err.T >= MAX_INTERVAL], 0.05, atol=1e-6)
 
 
+def test_issue_pipeline_with_lam_given_at_prediction(rng):
+    # The API as the issue writes it: prototypes made without λ, λ given to predictor_error.
+    C = np.cumsum(rng.normal(scale=0.01, size=(120, 4)), axis=0) + 0.5
+    F = augment(C, lam=10)
+    protos = Prototypes(n_prototypes=6, rng=rng).fit([F])
+    tokens, frames = collapse_repeats(protos.assign(F))
+    model = VLMM(max_memory=3, epsilon=1e-4).fit(tokens, n_symbols=6)
+    err = predictor_error(model, protos, C, lam=10, horizon=10, n_samples=4, rng=rng)
+    assert np.isfinite(err.mean).all() and protos.lam is None
+
+
 def test_prediction_never_sees_the_future(rng):
     from vlmm import datasets, experiments
     ds = datasets.load("silhouette", regenerate=False)

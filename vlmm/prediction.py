@@ -22,13 +22,14 @@ Everything is vectorised over frames and samples: the chains of one sequence
 advance in lockstep through the automaton, then the error at each T is one
 gather and one Hermite evaluation for all of them.
 """
+import copy
 import os
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from ._checks import check_array, check_int, check_rng
+from ._checks import check_array, check_float, check_int, check_rng
 from .configuration import online_derivative
 from .interpolation import MAX_INTERVAL, MIN_INTERVAL
 from .prototypes import collapse_repeats
@@ -316,7 +317,8 @@ def predictor_error(model, prototypes=None, sequences=None, lam=None, horizon=70
     sequences : Sequence, ndarray of shape (n_frames, d), or a list of them
         Test data; only the configuration vectors C are used.
     lam : float, optional
-        λ of equation 2, if given it must equal the prototypes'.
+        λ of equation 2: used if the prototypes were made without one,
+        otherwise it must equal theirs.
     horizon : int
         Largest T (70 frames ≈ 3 s at 25 fps; 150 at 50 fps).
     n_samples : int
@@ -345,8 +347,11 @@ def predictor_error(model, prototypes=None, sequences=None, lam=None, horizon=70
     elif prototypes is None:
         raise ValueError("prototypes is required for a prototype VLMM")
     if prototypes.lam is None:
-        raise ValueError("the prototypes do not know λ: pass lam= to Prototypes")
-    if lam is not None and not np.isclose(lam, prototypes.lam):
+        if lam is None:
+            raise ValueError("the prototypes do not know λ: pass lam= here or to Prototypes")
+        prototypes = copy.copy(prototypes)  # the caller's object is left as it was
+        prototypes.lam = check_float(lam, "lam", minimum=1e-12)
+    elif lam is not None and not np.isclose(lam, prototypes.lam):
         raise ValueError(f"lam={lam} differs from the prototypes' λ={prototypes.lam}")
     if not structured and model.n_symbols > prototypes.n_prototypes:
         raise ValueError(f"the model has {model.n_symbols} symbols but there are only "

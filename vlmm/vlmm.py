@@ -26,6 +26,9 @@ What counts as what, since the paper's state counts are compared with ours:
   suffix in the PST, so the automaton and the tree give the same predictions.
   ``n_states`` counts Q; ``n_contexts`` counts the PST.
 * γ(q, ·) is the maximum-likelihood estimate of equation 6 at q's PST context.
+  Every context was followed by some symbol in training (that is how it was
+  counted), so every state has a continuation and generation never stalls;
+  nor does it ever take a transition of probability zero.
 * π(q) is the relative frequency with which q is the state a training token is
   emitted from. The paper uses π to start "entirely hypothetical" sequences
   anywhere in the routine; with one training sequence (as for the paper's
