@@ -263,6 +263,23 @@ class StructuredModel:
         inner = inner[self.key_of[inner] < 0]  # no other key inside an atomic behaviour
         return collapse_repeats(np.concatenate([[first], inner, [last]]))[0]
 
+    def _belief(self, settled_walk, last_settled, edge_tokens):
+        """(key, state, costs, ξ) after the settled tokens and a frame's edge tokens."""
+        key, state, aligner = settled_walk
+        prev = last_settled
+        aligner = None if aligner is None else aligner.copy()
+        for tok in edge_tokens:
+            if tok == prev:
+                continue
+            prev = tok
+            key, state, aligner = self._see(tok, key, state, aligner)
+            if aligner is not None:
+                aligner.push(tok)
+        if key < 0 or self._from_key[key].size == 0:
+            return key, state, None, None
+        costs, xi = aligner.costs()
+        return key, state, costs, xi
+
     @staticmethod
     def _label(members, frame_labels):
         """The movement most frames of a template's training instances perform."""
@@ -514,18 +531,15 @@ class StructuredModel:
         frames = np.flatnonzero(valid)
         chosen_tpl, position, next_state = [], [], []
         hl = self.high_level
+        # Frames that know the same prototypes know the same thing: the
+        # alignment and posterior are computed once per distinct observation.
+        known = {}
         for t in frames:
             k = int(np.searchsorted(starts, max(t - h, 0), side="right") - 1)
-            key, state, aligner = walk[k]
-            prev = settled[k]
-            aligner = None if aligner is None else aligner.copy()
-            for tok in edge[t]:
-                if tok == prev:
-                    continue
-                prev = tok
-                key, state, aligner = self._see(tok, key, state, aligner)
-                if aligner is not None:
-                    aligner.push(tok)
+            observed = (k, *edge[t].tolist())
+            if observed not in known:
+                known[observed] = self._belief(walk[k], settled[k], edge[t])
+            key, state, costs, xi = known[observed]
             if key < 0 or self._from_key[key].size == 0:
                 # No key seen yet (or a key no template leaves): predict from
                 # the start distribution, as for an unseen event.
@@ -533,7 +547,6 @@ class StructuredModel:
                 position.append(np.zeros(n_samples, int))
                 next_state.append(np.zeros(n_samples, int))
                 continue
-            costs, xi = aligner.costs()
             post, fallback = self.posterior(state, key, costs)
             cand = self._from_key[key]
             if mode == "ml":
