@@ -110,7 +110,6 @@ def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3
                                          shrinkA=15, shrinkB=15))
             # The label sits beside the arc's midpoint, on the side the arc bends to.
             dx, dy = x1 - x0, y1 - y0
-            norm = np.hypot(dx, dy)
             mx, my = (x0 + x1) / 2 + 0.12 * dy, (y0 + y1) / 2 - 0.12 * dx
             ax.text(mx, my, label, ha="center", va="center", fontsize=6.5,
                     bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))

@@ -82,7 +82,7 @@ class ContextTreeSource:
         concentration = check_float(concentration, "concentration", minimum=1e-6)
         rng = check_rng(rng)
         leaves, newest = [], [(a,) for a in range(n_symbols)]
-        for n in range(1, depth):
+        for _ in range(1, depth):
             chosen = set(rng.choice(len(newest), size=min(n_split, len(newest)), replace=False).tolist())
             leaves += [m for i, m in enumerate(newest) if i not in chosen]
             newest = [(a,) + newest[i] for i in sorted(chosen) for a in range(n_symbols)]

@@ -245,7 +245,7 @@ class VLMM:
 
     def _build(self, pst):
         """Automaton and smoothing tables from the PST arrays of ``_count_prefix_tree``."""
-        K, N = self.n_symbols, self.max_memory
+        K = self.n_symbols
         p_parent, p_sym, p_depth = pst["parent"], pst["sym"], pst["depth"]
         p_ptr, p_pair_sym, p_pair_count = pst["ptr"], pst["pair_sym"], pst["pair_count"]
         n_pst = p_parent.size
