@@ -5,9 +5,10 @@ import shutil
 import numpy as np
 import pytest
 
-from vlmm import _io, datasets, tracking
+from vlmm import _io, datasets
+from vlmm.data import tracking
 from vlmm.paths import DATA
-from vlmm.synthetic import markers as mk
+from vlmm.data import markers as mk
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 """The README shows what the tree holds, and its example runs."""
 import re
 
-from vlmm import _readme
+from tools import readme as _readme
 from vlmm.paths import ROOT
 
 README = (ROOT / "README.md").read_text()
@@ -22,10 +22,17 @@ def test_every_picture_and_link_exists():
         assert (ROOT / target).exists(), f"README links to {target}, which is not in the tree"
 
 
-def test_the_example_runs(tmp_path, monkeypatch, capsys):
-    code = README.split("## Using the library on your own sequences")[1].split("```python")[1]
-    code = code.split("```")[0]
+def test_the_examples_run(tmp_path, monkeypatch, capsys):
+    section = README.split("## Using the library on your own sequences")[1].split("\n## ")[0]
+    blocks = [b.split("```")[0] for b in section.split("```python")[1:]]
+    assert len(blocks) == 2 and len(blocks[0].strip().splitlines()) <= 12
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, "README example", "exec"), {})
+    scope = {}
+    for code in blocks:
+        exec(compile(code, "README example", "exec"), scope)
     out = capsys.readouterr().out.splitlines()
-    assert len(out) == 3 and (tmp_path / "model.json").exists()
+    assert out[0] == "(100, 2) (8, 25, 2)" and 0 < float(out[1]) < 0.2 and len(out) == 3
+    assert (tmp_path / "model.json").exists()
+    # The structured model is a drop-in replacement on the same data.
+    structured = scope["StructuredModel"](n_prototypes=24, lam=10, window=7, max_memory=5, rng=0)
+    assert structured.fit(scope["train"]).predict(scope["test"][:50], horizon=25, n_samples=8).shape == (8, 25, 2)

@@ -8,7 +8,7 @@ import pytest
 from matplotlib.testing.compare import compare_images
 
 from vlmm import _io, plotting
-from vlmm.paths import PAPER_FIGURES
+from vlmm.paths import COMMITTED_FIGURES
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -22,11 +22,11 @@ PNG_TOLERANCE = 5.0
 @pytest.mark.skipif(not REGENERATED, reason="set VLMM_REGENERATED (make test does) to compare")
 def test_regenerated_figures_match_committed():
     regen = Path(REGENERATED)
-    committed = sorted(p for p in PAPER_FIGURES.iterdir() if p.suffix in (".png", ".csv", ".gif", ".md"))
+    committed = sorted(p for p in COMMITTED_FIGURES.iterdir() if p.suffix in (".png", ".csv", ".gif", ".md"))
     assert committed, "no committed figures"
     missing = [p.name for p in committed if not (regen / p.name).exists()]
     assert not missing, f"the notebooks no longer write {missing}"
-    extra = [p.name for p in regen.iterdir() if not (PAPER_FIGURES / p.name).exists()]
+    extra = [p.name for p in regen.iterdir() if not (COMMITTED_FIGURES / p.name).exists()]
     assert not extra, f"the notebooks write {extra}, which are not committed"
     for path in committed:
         new = regen / path.name

@@ -13,8 +13,8 @@ os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 import numpy as np  # noqa: E402
 import pyvista as pv  # noqa: E402
 
-from . import _io  # noqa: E402
-from .synthetic.markers import BONES, MARKERS  # noqa: E402
+from .. import _io  # noqa: E402
+from ..data.markers import BONES, MARKERS  # noqa: E402
 
 pv.OFF_SCREEN = True
 # Camera in object-centred coordinates (pelvis at the origin, facing +y, z up):

@@ -8,8 +8,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import FancyArrowPatch
 
-from . import _io
-from .paths import FIGURES
+from .. import _io
+from ..data import tracking
+from ..data.routine import label_runs
+from ..data.tracking import bspline_curve
+from ..paths import FIGURES
 
 STYLE = {
     "figure.dpi": 100,
@@ -36,6 +39,20 @@ def save(fig, name, folder=None):
     """Save ``fig`` as ``figures/<name>`` (atomic, reproducible bytes); return the path."""
     path = (FIGURES if folder is None else folder) / name
     _io.savefig(fig, path, bbox_inches="tight")
+    return path
+
+
+def save_table(frame, name, folder=None):
+    """Save a pandas DataFrame as ``figures/<name>`` (CSV, fixed float format, atomic); return the path."""
+    path = (FIGURES if folder is None else folder) / name
+    _io.write_csv(path, frame)
+    return path
+
+
+def save_text(text, name, folder=None):
+    """Save text as ``figures/<name>`` (atomic); return the path."""
+    path = (FIGURES if folder is None else folder) / name
+    _io.write_text(path, text)
     return path
 
 
@@ -150,7 +167,6 @@ def silhouette(ax, control, color="0.25", alpha=1.0, offset=(0.0, 0.0), edge=Non
         Control points (x, y), or a configuration vector C_t; y points down,
         as in the image the contour came from.
     """
-    from .tracking import bspline_curve
     pts = bspline_curve(np.asarray(control, float).reshape(-1, 2), 160) + np.asarray(offset)
     ax.fill(pts[:, 0], pts[:, 1], color=color, alpha=alpha, lw=lw, ec=edge or "none")
     return pts
@@ -159,9 +175,7 @@ def silhouette(ax, control, color="0.25", alpha=1.0, offset=(0.0, 0.0), edge=Non
 def routine_timeline(ax, labels, fps, y=0.0, height=1.0):
     """A coloured bar per movement block along a time axis in seconds."""
     labels = np.asarray(labels)
-    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
-    starts = np.concatenate([[0], change])
-    ends = np.concatenate([change, [labels.size]])
+    starts, ends = label_runs(labels)
     for s, e in zip(starts, ends):
         ax.add_patch(plt.Rectangle((s / fps, y), (e - s) / fps, height,
                                    color=MOVEMENT_COLOURS.get(labels[s], "0.6"), lw=0))
@@ -177,9 +191,7 @@ def block_extremes(C, labels):
     A movement's extreme pose, for drawing "key poses" above a timeline.
     """
     labels = np.asarray(labels)
-    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
-    starts = np.concatenate([[0], change])
-    ends = np.concatenate([change, [labels.size]])
+    starts, ends = label_runs(labels)
     out = []
     for s, e in zip(starts, ends):
         # The first repetition only: up to the next return near the start pose.
@@ -198,7 +210,6 @@ def shape_representation(frame, background, control, n_control=32):
     to it, its control points (numbered from the reference control point, in
     the consistent direction) and the reference point at the top of the head.
     """
-    from . import tracking
     boundary = tracking.outer_boundary(tracking.segment(frame, background))
     ref = boundary[tracking.reference_point(boundary)]
     curve = tracking.bspline_curve(control, 400)
@@ -307,7 +318,6 @@ def extrapolation(axes, C, at, predicted, history=12, every=2):
             silhouette(ax, C[f].reshape(-1, 2), color=str(shade))
         for k, p in enumerate(pred):
             if np.all(np.isfinite(p)):
-                from .tracking import bspline_curve
                 pts = bspline_curve(p.reshape(-1, 2), 160)
                 ax.plot(*np.vstack([pts, pts[:1]]).T, lw=0.8, color=cmap(k / max(len(pred) - 1, 1)))
         ax.set_aspect("equal")
@@ -316,18 +326,68 @@ def extrapolation(axes, C, at, predicted, history=12, every=2):
         ax.set_title(f"frame {t}", fontsize=8)
 
 
-def template_strip(ax, model, template, key_names, spacing=0.45, color="0.25"):
-    """One atomic-behaviour template as a row of silhouettes, keys highlighted."""
-    C = model.prototypes.configuration
+def template_strip(ax, model, template, spacing=0.45, color="0.25"):
+    """One atomic-behaviour template as a row of silhouettes, keys highlighted and named k1, k2, ..."""
+    C = model.prototypes_.configuration
     for k, p in enumerate(template):
-        is_key = model.key_of[p] >= 0
-        silhouette(ax, C[p].reshape(-1, 2) - 0.5, color="C3" if is_key else color,
-                   offset=(k * spacing, 0.0))
-        if is_key:
-            ax.text(k * spacing, 0.45, key_names[model.key_of[p]], ha="center", va="top", fontsize=8,
-                    color="C3")
+        key = model.key_of_[p]
+        silhouette(ax, C[p].reshape(-1, 2) - 0.5, color="C3" if key >= 0 else color, offset=(k * spacing, 0.0))
+        if key >= 0:
+            ax.text(k * spacing, 0.45, f"k{key + 1}", ha="center", va="top", fontsize=8, color="C3")
     ax.set_xlim(-0.3, max(len(template) * spacing, 2.5))
     ax.set_ylim(0.5, -0.42)
+    ax.set_aspect("equal")
+    ax.axis("off")
+
+
+def key_poses(axes, model):
+    """Each key of a (silhouette) structured model: its key prototypes' contours overlaid."""
+    C = model.prototypes_.configuration
+    for g, (ax, members) in enumerate(zip(axes, model.keys_)):
+        for p in members:
+            silhouette(ax, C[p].reshape(-1, 2), color="0.25", alpha=0.6)
+        ax.set_title(f"k{g + 1}: prototype{'s' if len(members) > 1 else ''} "
+                     + ", ".join(str(p) for p in members), fontsize=8)
+        ax.set_aspect("equal")
+        ax.invert_yaxis()
+        ax.axis("off")
+
+
+def draw_key_model(ax, model, min_prob=0.0, radius=3.0, pose_size=1.1):
+    """The whole first-order M_k of a (silhouette) structured model, keys drawn as poses.
+
+    Each key is a node showing its pose (its slowest key prototype); each
+    arrow k_i → k_j is the atomic behaviour α_ij, labelled with
+    P_Mk(k_j | k_i) and its number of templates. Meant for ``max_memory=1``,
+    where every state's memory is one key.
+    """
+    hl = model.key_model_
+    C = model.prototypes_.configuration
+    n = len(model.keys_)
+    angle = np.pi / 2 - 2 * np.pi * np.arange(n) / n
+    pos = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+    for i in range(n):
+        g = hl.emission_probs(hl.state_index((i,)))
+        for j in np.flatnonzero(g > min_prob):
+            (x0, y0), (x1, y1) = pos[i], pos[j]
+            ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle="arc3,rad=0.18", arrowstyle="-|>",
+                                         mutation_scale=10, lw=0.8 + 2.5 * g[j], color="0.45",
+                                         shrinkA=34, shrinkB=34))
+            dx, dy = x1 - x0, y1 - y0
+            ab = model.atomic_behaviours_.get((i, int(j)))
+            n_tpl = f", {len(ab.templates)} tpl" if ab is not None else ""
+            ax.text((x0 + x1) / 2 + 0.17 * dy, (y0 + y1) / 2 - 0.17 * dx, f"α{i + 1}{j + 1}: {g[j]:.2f}{n_tpl}",
+                    ha="center", va="center", fontsize=7,
+                    bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.9))
+    for i, members in enumerate(model.keys_):
+        contour = C[members[0]].reshape(-1, 2)
+        centred = (contour - contour.mean(axis=0)) * np.array([1.0, -1.0]) * pose_size / 0.45
+        silhouette(ax, centred, color="C3", offset=tuple(pos[i]))
+        ax.text(pos[i, 0], pos[i, 1] - 0.75 * pose_size, f"k{i + 1}", ha="center", va="top", fontsize=9,
+                color="C3", fontweight="bold")
+    lim = radius + 1.3
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
     ax.axis("off")
 

@@ -9,14 +9,16 @@ inside it. Each of the eight training and two test sequences is a fresh person
 a fresh position and facing in the capture volume, 50 frames per second,
 marker noise of a few millimetres, and short occlusion gaps.
 
-Acquisition then does what a capture pipeline does: fills the gaps
-(:func:`fill_gaps`), moves to object-centred coordinates (:func:`object_centred`)
-and normalises into [0, 1] (:func:`to_configuration`).
+Acquisition then does what a capture pipeline does, through the code path real
+recordings take (:mod:`vlmm.data.motion`): fills the gaps (:func:`fill_gaps`),
+moves to object-centred coordinates (:func:`object_centred`) and normalises
+into [0, 1] (:func:`to_configuration`).
 """
 import numpy as np
-from scipy.interpolate import CubicSpline
 
-from .._checks import check_array, check_rng
+from .._checks import check_rng
+from . import motion
+from .motion import SCALE, fill_gaps, from_configuration, to_configuration  # noqa: F401  (public here too)
 from .routine import Movement, Variation, blocks, timeline
 
 FPS = 50
@@ -34,9 +36,8 @@ BONES = (("head", "l_shoulder"), ("head", "r_shoulder"), ("l_shoulder", "r_shoul
 POSE = ("flex", "side", "twist", "l_sh_flex", "r_sh_flex", "l_sh_abd", "r_sh_abd",
         "l_elbow", "r_elbow", "drop", "back")
 NEUTRAL = np.array([0.05, 0.0, 0.0, 0.1, 0.1, 0.15, 0.15, 0.2, 0.2, 0.0, 0.0])
-# Length in metres that maps onto [0, 1]: object-centred coordinates within
-# ±SCALE/2 of the pelvis.
-SCALE = 2.8
+# The pelvis (origin) and the hip line (facing) of object-centred coordinates.
+HIPS = (MARKERS.index("l_hip"), MARKERS.index("r_hip"))
 
 
 def _pose(**kw):
@@ -148,8 +149,12 @@ def _knee(hip, ankle, l1, l2):
     return hip + a[:, None] * u + h[:, None] * fwd
 
 
-def capture(rng, noise_mm=3.0, gap_rate=0.08, gap_frames=(3, 15)):
+def capture(rng, noise_mm=3.0, gap_rate=0.08, gap_frames=(3, 15), variability=1.0):
     """One recorded sequence: raw markers with noise and occlusion gaps (NaN).
+
+    ``variability`` scales how much the performer varies (body proportions
+    between sequences, tempo, amplitude, sway and pose noise between
+    repetitions; 0: identical repetitions); the capture noise and gaps stay.
 
     Returns
     -------
@@ -158,8 +163,8 @@ def capture(rng, noise_mm=3.0, gap_rate=0.08, gap_frames=(3, 15)):
     ``rep`` (n,), ``body`` (dict) and ``occluded`` (n, 13) bool.
     """
     rng = check_rng(rng)
-    body = {k: v * float(np.exp(0.04 * rng.standard_normal())) for k, v in BODY.items()}
-    pose, labels, rep = timeline(routine(), FPS, len(POSE), VARIATION, rng)
+    body = {k: v * float(np.exp(0.04 * variability * rng.standard_normal())) for k, v in BODY.items()}
+    pose, labels, rep = timeline(routine(), FPS, len(POSE), VARIATION.scaled(variability), rng)
     X = forward_kinematics(NEUTRAL + pose, body)
     n = X.shape[0]
     # A fresh place and facing in the capture volume.
@@ -178,40 +183,6 @@ def capture(rng, noise_mm=3.0, gap_rate=0.08, gap_frames=(3, 15)):
     return dict(raw=X, pose=pose, labels=labels, rep=rep, body=body, occluded=occluded)
 
 
-def fill_gaps(X):
-    """Fill occlusion gaps (NaN) in marker trajectories.
-
-    Each coordinate of each marker is interpolated over time by a cubic spline
-    through its observed frames (the "spline fill" of capture software). A
-    shape-preserving interpolant (PCHIP) was tried first and rejected: it
-    cannot put a peak inside a gap, and a wrist is often occluded at the
-    top of its movement. Gaps at the start or end take the nearest observed value.
-
-    Parameters
-    ----------
-    X : ndarray, shape (n_frames, n_markers, 3)
-
-    Returns
-    -------
-    ndarray of the same shape, without NaN.
-    """
-    X = check_array(X, "X", ndim=3, finite=False)
-    out = X.copy()
-    t = np.arange(X.shape[0])
-    for m in range(X.shape[1]):
-        ok = np.all(np.isfinite(X[:, m]), axis=1)
-        if ok.all():
-            continue
-        if ok.sum() < 2:
-            raise ValueError(f"marker {m} is observed in fewer than two frames: cannot fill its gaps")
-        inside = (t >= t[ok][0]) & (t <= t[ok][-1])
-        interp = CubicSpline(t[ok], X[ok, m], axis=0)
-        out[inside & ~ok, m] = interp(t[inside & ~ok])
-        out[t < t[ok][0], m] = X[t[ok][0], m]
-        out[t > t[ok][-1], m] = X[t[ok][-1], m]
-    return out
-
-
 def object_centred(X):
     """Pelvis at the origin, facing +y: the person's own frame.
 
@@ -220,26 +191,12 @@ def object_centred(X):
     hip line, so the person's own turning (the twist of E3) is kept while
     the direction they happened to face in the capture volume is removed.
     """
-    X = check_array(X, "X", ndim=3)
-    l_hip, r_hip = MARKERS.index("l_hip"), MARKERS.index("r_hip")
-    pelvis = 0.5 * (X[:, l_hip] + X[:, r_hip])
-    across = (X[:, r_hip] - X[:, l_hip]).mean(axis=0)
-    yaw = np.arctan2(across[1], across[0])
-    R = _rz(np.array(-yaw))
-    return np.einsum("ij,nmj->nmi", R, X - pelvis[:, None, :])
-
-
-def to_configuration(X_obj):
-    """C_t in [0, 1]^39: object-centred markers divided by :data:`SCALE`, plus ½."""
-    return (np.asarray(X_obj) / SCALE + 0.5).reshape(X_obj.shape[0], -1)
-
-
-def from_configuration(C):
-    """Object-centred markers (m), shape (n, 13, 3), from configuration vectors."""
-    C = np.asarray(C, float)
-    return (C.reshape(*C.shape[:-1], len(MARKERS), 3) - 0.5) * SCALE
+    return motion.object_centred(X, centre=HIPS, across=HIPS)
 
 
 def acquire(recording):
-    """Gap filling, object-centred coordinates and normalisation: C_t for a recording."""
-    return to_configuration(object_centred(fill_gaps(recording["raw"])))
+    """Gap filling, object-centred coordinates and normalisation: C_t for a recording.
+
+    The same :func:`vlmm.data.motion.from_positions` that real recordings go through.
+    """
+    return motion.from_positions(recording["raw"], FPS, centre=HIPS, across=HIPS)

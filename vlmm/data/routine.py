@@ -43,13 +43,30 @@ class Movement:
 @dataclass(frozen=True)
 class Variation:
     """How much a person varies: relative sd of tempo and amplitude per
-    repetition, sway amplitude and period, and pose noise (per pose unit)."""
+    repetition, sway amplitude and period, pose noise (per pose unit), the
+    mean hold at the end of each repetition and its relative sd."""
     tempo: float = 0.10
     amplitude: float = 0.10
     sway: np.ndarray = None
     sway_seconds: float = 6.0
     noise: np.ndarray = None
     hold_seconds: float = 0.12
+    hold_jitter: float = 0.3
+
+    def scaled(self, variability):
+        """The same performer ``variability`` times as variable (0: identical repetitions).
+
+        Every random draw stays where it was (only its size changes), so
+        ``scaled(1.0)`` reproduces the original data exactly.
+        """
+        v = float(variability)
+        if not v >= 0:
+            raise ValueError(f"variability must be >= 0, got {variability}")
+        return Variation(tempo=self.tempo * v, amplitude=self.amplitude * v,
+                         sway=None if self.sway is None else np.asarray(self.sway) * v,
+                         sway_seconds=self.sway_seconds,
+                         noise=None if self.noise is None else np.asarray(self.noise) * v,
+                         hold_seconds=self.hold_seconds, hold_jitter=self.hold_jitter * v)
 
 
 def timeline(movements, fps, n_dims, variation, rng, total_frames=None):
@@ -76,7 +93,7 @@ def timeline(movements, fps, n_dims, variation, rng, total_frames=None):
     """
     seconds = np.array([m.seconds for m, _ in movements])
     seconds = seconds * np.exp(variation.tempo * rng.standard_normal(seconds.size))
-    hold = variation.hold_seconds * np.exp(0.3 * rng.standard_normal(seconds.size))
+    hold = variation.hold_seconds * np.exp(variation.hold_jitter * rng.standard_normal(seconds.size))
     frames = (seconds + hold) * fps
     if total_frames is not None:
         frames = frames * total_frames / frames.sum()
@@ -116,3 +133,18 @@ def timeline(movements, fps, n_dims, variation, rng, total_frames=None):
 def blocks(spec):
     """Expand ``[(movement, repeats), ...]`` into ``[(movement, rep), ...]``."""
     return [(m, r) for m, count in spec for r in range(count)]
+
+
+def label_runs(labels):
+    """Where each run of equal labels starts and ends (exclusive): the blocks of a routine.
+
+    Examples
+    --------
+    >>> label_runs(["A", "A", "S", "S", "S", "A"])
+    (array([0, 2, 5]), array([2, 5, 6]))
+    """
+    labels = np.asarray(labels)
+    if labels.ndim != 1 or labels.size == 0:
+        raise ValueError(f"labels must be a non-empty 1-D array, got shape {labels.shape}")
+    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    return np.concatenate([[0], change]), np.concatenate([change, [labels.size]])

@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 from scipy.interpolate import BSpline
 
-from ._checks import check_array, check_int
+from .._checks import check_int
 
 
 def segment(frame, background, threshold=30.0, open_px=3, close_px=7):
@@ -132,14 +132,14 @@ def fit_closed_bspline(points, n_control=32):
 
     Parameters
     ----------
-    points : ndarray, shape (m, 2)
+    points : ndarray, shape (m, 2), or (m, k) for k / 2 curves sampled alike
         Evenly spaced samples of a closed curve, starting at its reference point.
     n_control : int
         Number of control points.
 
     Returns
     -------
-    ndarray, shape (n_control, 2)
+    ndarray, shape (n_control, 2) (or (n_control, k))
         Control points; the first is the one centred on the reference point.
     """
     m = points.shape[0]
@@ -172,9 +172,13 @@ def track(frames, background, n_control=32, samples_per_control=8, threshold=30.
     reference : ndarray, shape (n_frames, 2)
         The reference point (top of the head) found in each frame.
     """
-    frames = check_array(frames, "frames", ndim=3)
+    frames = np.asarray(frames)
+    if frames.ndim != 3 or frames.dtype.kind not in "uif":
+        raise ValueError(f"frames must be a (n_frames, h, w) array of grey levels, got {frames.dtype} "
+                         f"of shape {frames.shape}")
     n_control = check_int(n_control, "n_control", minimum=4)
-    out = np.empty((frames.shape[0], n_control, 2))
+    m = n_control * samples_per_control
+    points = np.empty((frames.shape[0], m, 2))
     ref = np.empty((frames.shape[0], 2))
     previous = None
     for t, frame in enumerate(frames):
@@ -182,9 +186,10 @@ def track(frames, background, n_control=32, samples_per_control=8, threshold=30.
         i = reference_point(boundary, previous)
         previous = boundary[i]
         ref[t] = previous
-        out[t] = fit_closed_bspline(resample_closed(boundary, i, n_control * samples_per_control),
-                                    n_control)
-    return out, ref
+        points[t] = resample_closed(boundary, i, m)
+    # Every frame is sampled at the same curve parameters: one least-squares solve for all of them.
+    control = fit_closed_bspline(points.transpose(1, 0, 2).reshape(m, -1), n_control)
+    return control.reshape(n_control, frames.shape[0], 2).transpose(1, 0, 2), ref
 
 
 def to_configuration(control, scale):

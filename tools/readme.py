@@ -1,6 +1,6 @@
 """Keep the README's generated blocks equal to the files that generate them.
 
-``python -m vlmm._readme`` (``make readme``) replaces the text between
+``python tools/readme.py`` (``make readme``) replaces the text between
 ``<!-- name:start -->`` and ``<!-- name:end -->`` in README.md: the gallery
 (figures, the paper's captions, and the verdicts and numbers read from
 ``figures/table_paper_vs_replication.csv``), the paper-versus-replication
@@ -11,12 +11,12 @@ import re
 
 import pandas as pd
 
-from . import _io
-from .paths import PAPER_FIGURES, ROOT
+from vlmm import _io
+from vlmm.paths import COMMITTED_FIGURES, ROOT
 
 README = ROOT / "README.md"
 FILES = {
-    "table": PAPER_FIGURES / "table_paper_vs_replication.md",
+    "table": COMMITTED_FIGURES / "table_paper_vs_replication.md",
     "behaviour": ROOT / "bench" / "results_behaviour.md",
     "timings": ROOT / "bench" / "timings.md",
 }
@@ -68,7 +68,7 @@ def _summary(table, prefix):
 
 
 def gallery():
-    table = pd.read_csv(PAPER_FIGURES / "table_paper_vs_replication.csv", dtype=str)
+    table = pd.read_csv(COMMITTED_FIGURES / "table_paper_vs_replication.csv", dtype=str)
     lines = ["| | Paper's caption | What it shows; the claim on our data | Notebook |",
              "|---|---|---|---|"]
     for fig, caption, shows, prefix, notebooks in GALLERY:

@@ -169,18 +169,25 @@ def render(pose, rng, body=Body(), noise_sd=4.0):
     yy = np.linspace(0, 1, FRAME)[:, None]
     scene = 150 + 25 * yy + 18 * gaussian_filter(rng.standard_normal((FRAME, FRAME)), 3.0) * 3
     cloth = 62 + 10 * gaussian_filter(rng.standard_normal((FRAME, FRAME)), 1.5) * 3
+    scene, cloth = scene.astype(np.float32), cloth.astype(np.float32)
     frames = np.empty((n, FRAME, FRAME), dtype=np.uint8)
     mask = np.zeros((FRAME, FRAME), dtype=np.uint8)
+    img = np.empty((FRAME, FRAME), dtype=np.float32)
     for t in range(n):
         mask[:] = 0
         draw(j, t, mask, 255, body)
-        img = np.where(mask > 0, cloth, scene) + noise_sd * rng.standard_normal((FRAME, FRAME))
-        frames[t] = np.clip(np.round(img), 0, 255)
-    plate = np.clip(np.round(scene + noise_sd * rng.standard_normal((FRAME, FRAME))), 0, 255)
+        rng.standard_normal((FRAME, FRAME), dtype=np.float32, out=img)
+        img *= noise_sd
+        img += np.where(mask > 0, cloth, scene)
+        np.rint(img, out=img)
+        np.clip(img, 0, 255, out=img)
+        frames[t] = img
+    noise = rng.standard_normal((FRAME, FRAME), dtype=np.float32)
+    plate = np.clip(np.rint(scene + noise_sd * noise), 0, 255)
     return frames, plate.astype(np.uint8)
 
 
-def make_video(repeats, rng, total_frames=None):
+def make_video(repeats, rng, total_frames=None, variability=1.0):
     """Pose trajectory, labels, repetitions and rendered frames of one routine.
 
     Parameters
@@ -190,6 +197,9 @@ def make_video(repeats, rng, total_frames=None):
     rng : numpy.random.Generator or int
     total_frames : int, optional
         Exact length (1000 frames = 40 s for the paper's training routine).
+    variability : float
+        How variable the performer is, relative to :data:`VARIATION` (0:
+        every repetition of a movement identical).
 
     Returns
     -------
@@ -198,6 +208,7 @@ def make_video(repeats, rng, total_frames=None):
     """
     repeats = check_int(repeats, "repeats", minimum=1)
     rng = check_rng(rng)
-    pose, labels, rep = timeline(routine(repeats), FPS, len(POSE), VARIATION, rng, total_frames)
+    pose, labels, rep = timeline(routine(repeats), FPS, len(POSE), VARIATION.scaled(variability), rng,
+                                 total_frames)
     frames, background = render(pose, rng)
     return dict(pose=pose, labels=labels, rep=rep, frames=frames, background=background)

@@ -1,0 +1,443 @@
+"""Motion capture in: C3D markers and BVH skeletons to configuration vectors (Section 2.1.2).
+
+One code path turns 3-D point trajectories, synthetic or recorded, into the
+paper's configuration vectors: fill occlusion gaps (:func:`fill_gaps`),
+optionally resample (:func:`resample`), move to object-centred coordinates
+(:func:`object_centred`) and normalise with a fixed scale into [0, 1]
+(:func:`to_configuration`). :func:`from_positions` does all four;
+:mod:`vlmm.data.markers` uses it for the synthetic markers.
+
+>>> from vlmm.data import motion
+>>> rec = motion.read_bvh("walk.bvh", units="cm")        # doctest: +SKIP
+>>> C = motion.from_positions(rec.positions, rec.fps, up="y", target_fps=50)  # doctest: +SKIP
+
+C3D files are read with ``ezc3d``. BVH files are read here: of the BVH
+libraries on PyPI, ``bvhtools`` 1.6.0 (maintained) gets standard files right
+but silently ignores a joint with fewer than three rotation channels, loops
+over frames in Python and requires a graphics stack (raylib, matplotlib);
+``bvhio`` 1.5.4 computes in single precision, takes seconds to parse a 5 MB
+file and returns no End Sites; ``bvh`` (last release 2017) parses but does no
+kinematics, and ``bvhtoolbox`` has had no release since 2020. Forward
+kinematics vectorised over frames is thirty lines with
+``scipy.spatial.transform.Rotation``; on the "acting" recording it agrees with
+``bvhtools`` to 1e-15 m.
+"""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.spatial.transform import Rotation
+
+from .._checks import check_array, check_float, check_index_array
+
+# Length in metres that maps onto [0, 1]: object-centred coordinates within
+# ±SCALE/2 of the centre. Fixed, not fitted per sequence, so that the same
+# pose gives the same configuration in every recording.
+SCALE = 2.8
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+EVENT_DTYPE = np.dtype([("label", "U32"), ("context", "U16"), ("time", "f8"), ("frame", "i8")])
+
+
+@dataclass
+class Recording:
+    """Point trajectories read from a capture file.
+
+    Attributes
+    ----------
+    positions : ndarray, shape (n_frames, n_points, 3)
+        Marker or joint positions in metres, in the file's own axes; NaN where
+        a marker was not seen.
+    fps : float
+        Frames per second.
+    names : tuple of str, length n_points
+        Marker or joint names.
+    units : str
+        The file's length unit (positions are converted from it to metres).
+    parents : ndarray of int, shape (n_points,), or None
+        Index of each joint's parent (-1 for the root); None for markers.
+    events : ndarray of :data:`EVENT_DTYPE`, shape (n_events,)
+        Labelled instants sorted by time: ``label`` (e.g. "Foot Strike"),
+        ``context`` (e.g. "Left"), ``time`` in seconds from the first frame
+        and ``frame``, the index into ``positions`` nearest that time.
+    """
+    positions: np.ndarray
+    fps: float
+    names: tuple
+    units: str
+    parents: np.ndarray = None
+    events: np.ndarray = field(default_factory=lambda: np.zeros(0, EVENT_DTYPE))
+
+    def select(self, names):
+        """The same recording with only the points ``names``, in that order (parents dropped)."""
+        missing = [n for n in names if n not in self.names]
+        if missing:
+            raise ValueError(f"names not in the recording: {missing}")
+        idx = [self.names.index(n) for n in names]
+        return Recording(self.positions[:, idx], self.fps, tuple(names), self.units, None, self.events)
+
+
+def _positive(value, name):
+    value = check_float(value, name)
+    if value <= 0:
+        raise ValueError(f"{name} must be positive, got {value}")
+    return value
+
+
+def _to_metres(units):
+    if units not in UNITS:
+        raise ValueError(f"units must be one of {sorted(UNITS)}, got {units!r}")
+    return UNITS[units]
+
+
+# ---------------------------------------------------------------- C3D
+def read_c3d(path, markers_only=True):
+    """Read marker trajectories and events from a C3D file.
+
+    Parameters
+    ----------
+    path : str or Path
+    markers_only : bool
+        Drop the points a modelling package stored as angles, forces, moments
+        or powers (the labels listed in POINT:ANGLES, FORCES, MOMENTS, POWERS):
+        they are not positions.
+
+    Returns
+    -------
+    Recording
+        ``positions`` (n_frames, n_markers, 3) in metres, NaN where the
+        residual is negative (the C3D mark of an invalid sample).
+
+    Examples
+    --------
+    >>> rec = read_c3d("walk.c3d")                      # doctest: +SKIP
+    >>> strikes = rec.events[rec.events["label"] == "Foot Strike"]["frame"]  # doctest: +SKIP
+    """
+    import ezc3d  # imported here so that the synthetic data need no compiled reader
+
+    c3d = ezc3d.c3d(str(path))
+    point = c3d["parameters"]["POINT"]
+    n_points = c3d["data"]["points"].shape[1]
+    # Files with more than 255 points continue their labels in LABELS2, LABELS3, ...
+    keys = [k for k in ["LABELS"] + [f"LABELS{i}" for i in range(2, 100)] if k in point]
+    names = [s.strip() for k in keys for s in point[k]["value"]][:n_points]
+    units = point["UNITS"]["value"][0].strip()
+    X = c3d["data"]["points"][:3].transpose(2, 1, 0) * _to_metres(units)
+    X[c3d["data"]["meta_points"]["residuals"][0].T < 0] = np.nan
+    fps = float(point["RATE"]["value"][0])
+    if markers_only:
+        derived = {s.strip() for g in ("ANGLES", "FORCES", "MOMENTS", "POWERS") if g in point
+                   for s in point[g]["value"]}
+        keep = [i for i, n in enumerate(names) if n not in derived]
+        X, names = X[:, keep], [names[i] for i in keep]
+    return Recording(X, fps, tuple(names), units, events=_c3d_events(c3d, fps))
+
+
+def _c3d_events(c3d, fps):
+    ev = c3d["parameters"].get("EVENT", {})
+    n = int(ev["USED"]["value"][0]) if "USED" in ev else 0
+    if n == 0:
+        return np.zeros(0, EVENT_DTYPE)
+    minutes, seconds = np.asarray(ev["TIMES"]["value"], float)[:, :n]
+    # Event times count from the capture's start; the file's first frame is
+    # header first_frame (0-based) frames after it. Rounded to 1 µs: the file
+    # stores them in single precision.
+    time = np.round(60.0 * minutes + seconds - c3d["header"]["points"]["first_frame"] / fps, 6)
+    contexts = ev["CONTEXTS"]["value"][:n] if "CONTEXTS" in ev else [""] * n
+    out = np.zeros(n, EVENT_DTYPE)
+    out["label"] = [s.strip() for s in ev["LABELS"]["value"][:n]]
+    out["context"] = [s.strip() for s in contexts]
+    out["time"] = time
+    out["frame"] = np.rint(time * fps)
+    return np.sort(out, order=["time", "context", "label"])
+
+
+# ---------------------------------------------------------------- BVH
+def read_bvh(path, units="cm", end_sites=False):
+    """Read a BVH file and compute joint world positions by forward kinematics.
+
+    Each joint's rotation is the product of its rotation channels in the order
+    the file lists them (``Zrotation Xrotation Yrotation`` is R_z R_x R_y,
+    applied to column vectors), and its world transform is its parent's times
+    (translation by OFFSET, then that rotation). Position channels, where a
+    joint has them (usually the root's six channels), replace its OFFSET: the
+    OFFSET is then the rest position, which is how exporters write it.
+
+    Parameters
+    ----------
+    path : str or Path
+    units : {"cm", "mm", "m", "in"}
+        The file's length unit (BVH does not record it; centimetres are the
+        commonest). Positions are returned in metres.
+    end_sites : bool
+        Also return the End Sites (named ``<parent>_end``).
+
+    Returns
+    -------
+    Recording
+        ``positions`` (n_frames, n_joints, 3) in metres in the file's axes
+        (BVH is usually y-up: pass ``up="y"`` to :func:`from_positions`),
+        ``parents`` (n_joints,). ``fps`` is 1 / Frame Time, which files round
+        (0.033333 s gives 30.0003).
+    """
+    scale = _to_metres(units)
+    text = Path(path).read_text()
+    head, found, body = text.partition("MOTION")
+    if not found or "ROOT" not in head:
+        raise ValueError(f"{path} is not a BVH file (no ROOT or no MOTION section)")
+    names, parents, offsets, channels, is_end, stack = [], [], [], [], [], []
+    tokens = iter(head.split())
+    for tok in tokens:
+        if tok in ("ROOT", "JOINT", "End"):
+            name = next(tokens)  # "Site" after "End"
+            names.append(f"{names[stack[-1]]}_end" if tok == "End" else name)
+            is_end.append(tok == "End")
+            parents.append(stack[-1] if stack else -1)
+            offsets.append(np.zeros(3))
+            channels.append(())
+        elif tok == "{":
+            stack.append(len(names) - 1)
+        elif tok == "}":
+            stack.pop()
+        elif tok == "OFFSET":
+            offsets[stack[-1]] = np.array([float(next(tokens)) for _ in range(3)])
+        elif tok == "CHANNELS":
+            channels[stack[-1]] = tuple(next(tokens) for _ in range(int(next(tokens))))
+    words = body.split()
+    try:
+        n_frames = int(words[words.index("Frames:") + 1])
+        frame_time = float(words[words.index("Time:") + 1])
+        values = np.array(words[words.index("Time:") + 2:], float)
+    except (ValueError, IndexError):
+        raise ValueError(f"{path}: the MOTION section needs 'Frames:', 'Frame Time:' and numbers") from None
+    n_channels = sum(len(c) for c in channels)
+    if n_frames < 1 or values.size != n_frames * n_channels or frame_time <= 0:
+        raise ValueError(f"{path}: expected {n_frames} frames of {n_channels} channels and a positive "
+                         f"frame time, got {values.size} numbers and frame time {frame_time}")
+    values = values.reshape(n_frames, n_channels)
+    P, R = np.zeros((n_frames, len(names), 3)), [None] * len(names)
+    start = 0
+    for j, chans in enumerate(channels):
+        cols = values[:, start:start + len(chans)]
+        start += len(chans)
+        rot = [k for k, c in enumerate(chans) if c.lower().endswith("rotation")]
+        local = (Rotation.from_euler("".join(chans[k][0].upper() for k in rot), cols[:, rot], degrees=True)
+                 if rot else Rotation.identity(n_frames))
+        t = np.tile(offsets[j] * scale, (n_frames, 1))
+        for k, c in enumerate(chans):
+            if c.lower().endswith("position"):
+                t[:, "xyz".index(c[0].lower())] = cols[:, k] * scale
+        p = parents[j]
+        P[:, j], R[j] = (t, local) if p < 0 else (P[:, p] + R[p].apply(t), R[p] * local)
+    parents = np.array(parents)
+    keep = ~np.array(is_end) | end_sites
+    new_index = np.cumsum(keep) - 1
+    return Recording(P[:, keep], 1.0 / frame_time, tuple(n for n, k in zip(names, keep) if k), units,
+                     np.where(parents[keep] < 0, -1, new_index[parents[keep]]))
+
+
+# ---------------------------------------------------- positions to C_t
+def _check_positions(P, name="P"):
+    """Point trajectories, shape (n_frames, n_points, 3), NaN allowed but not everywhere."""
+    P = check_array(P, name, ndim=3, finite=False)
+    if P.shape[0] == 0 or P.shape[1] == 0:
+        raise ValueError(f"{name} is empty: got shape {P.shape}")
+    if P.shape[2] != 3:
+        raise ValueError(f"{name} must have shape (n_frames, n_points, 3), got {P.shape}")
+    if np.isinf(P).any():
+        raise ValueError(f"{name} contains infinite values (use NaN for a missing marker)")
+    if np.isnan(P).all():
+        raise ValueError(f"{name} is all NaN: no point was observed")
+    return P
+
+
+def fill_gaps(X):
+    """Fill occlusion gaps (NaN) in marker trajectories.
+
+    Each coordinate of each marker is interpolated over time by a cubic spline
+    through its observed frames (the "spline fill" of capture software). A
+    shape-preserving interpolant (PCHIP) was tried first and rejected: it
+    cannot put a peak inside a gap, and a wrist is often occluded at the
+    top of its movement. Gaps at the start or end take the nearest observed value.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n_frames, n_markers, 3)
+
+    Returns
+    -------
+    ndarray of the same shape, without NaN.
+    """
+    X = check_array(X, "X", ndim=3, finite=False)
+    out = X.copy()
+    t = np.arange(X.shape[0])
+    for m in range(X.shape[1]):
+        ok = np.all(np.isfinite(X[:, m]), axis=1)
+        if ok.all():
+            continue
+        if ok.sum() < 2:
+            raise ValueError(f"marker {m} is observed in fewer than two frames: cannot fill its gaps")
+        inside = (t >= t[ok][0]) & (t <= t[ok][-1])
+        interp = CubicSpline(t[ok], X[ok, m], axis=0)
+        out[inside & ~ok, m] = interp(t[inside & ~ok])
+        out[t < t[ok][0], m] = X[t[ok][0], m]
+        out[t > t[ok][-1], m] = X[t[ok][-1], m]
+    return out
+
+
+def resample(X, fps, target_fps):
+    """Resample trajectories to ``target_fps`` by a cubic spline through every frame.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n_frames, ...)
+        Without NaN (fill the gaps first).
+    fps, target_fps : float
+        Frame rates in and out, both positive.
+
+    Returns
+    -------
+    ndarray, shape (n_out, ...)
+        Frames at times 0, 1/target_fps, ... up to the last input frame's time.
+    """
+    X = check_array(X, "X")
+    fps, target_fps = _positive(fps, "fps"), _positive(target_fps, "target_fps")
+    n_out = int(np.floor((X.shape[0] - 1) * target_fps / fps + 1e-9)) + 1
+    if X.shape[0] < 2:
+        return X.copy()
+    return CubicSpline(np.arange(X.shape[0]) / fps, X, axis=0)(np.arange(n_out) / target_fps)
+
+
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def object_centred(X, centre=None, across=None, facing="sequence"):
+    """Move points into the performer's own frame: centre at the origin, facing +y.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n_frames, n_points, 3)
+        Positions with z up, without NaN.
+    centre : sequence of int, optional
+        Points whose mean is the origin of each frame (the pelvis: for
+        example the two hip markers). Default: the mean of all points.
+    across : (int, int), optional
+        A left and a right point (the hips): the direction from left to right
+        is turned onto +x, so the performer faces +y. Default: no rotation.
+    facing : {"sequence", "frame"}
+        One rotation about the vertical for the whole sequence, from the mean
+        left-to-right direction (keeps the performer's own turning, e.g. a
+        trunk twist, and removes only where they happened to face), or one
+        per frame (also removes turning while walking about).
+
+    Returns
+    -------
+    ndarray, shape (n_frames, n_points, 3)
+    """
+    X = check_array(X, "X", ndim=3)
+    if facing not in ("sequence", "frame"):
+        raise ValueError(f"facing must be 'sequence' or 'frame', got {facing!r}")
+    idx = np.arange(X.shape[1]) if centre is None else check_index_array(centre, "centre", X.shape[1])
+    out = X - X[:, idx].mean(axis=1)[:, None, :]
+    if across is None:
+        return out
+    across = check_index_array(across, "across", X.shape[1])
+    if across.shape != (2,):
+        raise ValueError(f"across must be two point indices (left, right), got {across.tolist()}")
+    left, right = across
+    v = X[:, right] - X[:, left]
+    if facing == "sequence":
+        v = v.mean(axis=0)
+    R = _rz(-np.arctan2(v[..., 1], v[..., 0]))
+    return np.einsum("ij,nmj->nmi" if facing == "sequence" else "nij,nmj->nmi", R, out)
+
+
+def to_configuration(X_obj, scale=SCALE):
+    """C_t in [0, 1]^(3J): object-centred positions divided by ``scale`` (metres), plus ½.
+
+    Parameters
+    ----------
+    X_obj : ndarray, shape (n_frames, n_points, 3)
+        Object-centred positions in metres.
+    scale : float
+        The length mapped onto [0, 1] (default :data:`SCALE`).
+
+    Returns
+    -------
+    C : ndarray, shape (n_frames, 3 * n_points)
+
+    Raises
+    ------
+    ValueError
+        If a point lies more than ``scale / 2`` from the centre.
+    """
+    scale = _positive(scale, "scale")
+    X_obj = np.asarray(X_obj)
+    C = (X_obj / scale + 0.5).reshape(X_obj.shape[0], -1)
+    if C.size and (C.min() < 0.0 or C.max() > 1.0):
+        raise ValueError(f"a point lies {np.abs(X_obj).max():.3f} m from the centre, beyond scale / 2 = "
+                         f"{scale / 2:g} m: check the units or give a larger scale")
+    return C
+
+
+def from_configuration(C, scale=SCALE):
+    """Object-centred positions (m), shape (..., J, 3), from configuration vectors (..., 3J)."""
+    C = np.asarray(C, float)
+    if C.ndim == 0 or C.shape[-1] % 3:
+        raise ValueError(f"C must have a last axis of length 3 * n_points, got shape {C.shape}")
+    return (C.reshape(*C.shape[:-1], C.shape[-1] // 3, 3) - 0.5) * scale
+
+
+def from_positions(P, fps, target_fps=None, centre=None, across=None, facing="sequence", up="z",
+                   scale=SCALE):
+    """Configuration vectors C_t from recorded point trajectories.
+
+    Gaps are filled (:func:`fill_gaps`), the frames resampled if asked
+    (:func:`resample`), the points moved to object-centred coordinates
+    (:func:`object_centred`) and divided by a fixed ``scale``
+    (:func:`to_configuration`), exactly as the synthetic markers are.
+
+    Parameters
+    ----------
+    P : ndarray, shape (n_frames, n_points, 3)
+        Positions in metres, NaN where a point was not seen.
+    fps : float
+        Frame rate of ``P``.
+    target_fps : float, optional
+        Resample to this frame rate.
+    centre, across, facing
+        See :func:`object_centred` (default: centred on the mean of all
+        points, not rotated).
+    up : {"z", "y"}
+        The vertical axis of ``P``; "y" (BVH's usual) is turned onto z.
+    scale : float
+        Metres mapped onto [0, 1] (default :data:`SCALE`, the synthetic markers').
+
+    Returns
+    -------
+    C : ndarray, shape (n_out, 3 * n_points)
+        Every value in [0, 1]; ``n_out`` is ``n_frames`` unless resampled.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> P = np.array([[[0.0, 0.0, 1.0], [0.2, 0.0, 1.0]], [[0.1, 0.0, 1.0], [np.nan] * 3],
+    ...               [[0.2, 0.0, 1.0], [0.4, 0.0, 1.0]]])
+    >>> from_positions(P, fps=50, centre=[0]).round(3)
+    array([[0.5  , 0.5  , 0.5  , 0.571, 0.5  , 0.5  ],
+           [0.5  , 0.5  , 0.5  , 0.571, 0.5  , 0.5  ],
+           [0.5  , 0.5  , 0.5  , 0.571, 0.5  , 0.5  ]])
+    """
+    P = _check_positions(P)
+    fps = _positive(fps, "fps")
+    if up not in ("z", "y"):
+        raise ValueError(f"up must be 'z' or 'y', got {up!r}")
+    X = fill_gaps(P)
+    if target_fps is not None:
+        X = resample(X, fps, target_fps)
+    if up == "y":  # a quarter turn about x: y becomes z, z becomes -y
+        X = X[..., [0, 2, 1]] * np.array([1.0, -1.0, 1.0])
+    return to_configuration(object_centred(X, centre, across, facing), scale)
