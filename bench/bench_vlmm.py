@@ -11,7 +11,11 @@ Cases (from issue 2):
   * held-out log-loss on a |Σ| = 10 source at 1M tokens, ε swept over decades,
     against the source's entropy rate;
   * held-out log-loss on natural-language text (the GNU licence texts, bytes
-    as symbols) against what bz2 and xz achieve on the same split.
+    as symbols) against what bz2 and xz achieve on the same split;
+  * both with Witten-Bell and with Kneser-Ney smoothing (issue 13, section 4);
+  * ``epsilon="auto"`` (ε chosen by 5-fold cross-validation, issue 13,
+    section 3) on both: its time against single fits in the same run, the ε
+    it chose and its held-out loss against the best value of its grid.
 """
 import argparse
 import bz2
@@ -29,7 +33,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from vlmm import _io  # noqa: E402
-from vlmm.sources import ContextTreeSource  # noqa: E402
+from vlmm.data.sources import ContextTreeSource  # noqa: E402
+from vlmm.selection import EPSILONS  # noqa: E402
+
+SMOOTHINGS = ("witten-bell", "kneser-ney")
 
 TEXT = HERE / "data" / "gnu-licenses.txt"
 
@@ -45,9 +52,12 @@ def worker(spec_path):
     train = [data[k] for k in sorted(data.files) if k.startswith("train")]
     test = [data[k] for k in sorted(data.files) if k.startswith("test")]
     K, N = spec["n_symbols"], spec["max_memory"]
+    smoothing = spec.get("smoothing", SMOOTHINGS[0])
     if spec["library"] == "vlmm":
+        import pandas  # noqa: F401  (selection_ is a DataFrame: import it before the clock, once per process)
+
         from vlmm import VLMM
-        make = lambda: VLMM(max_memory=N, epsilon=spec["epsilon"])  # noqa: E731
+        make = lambda: VLMM(max_memory=N, epsilon=spec["epsilon"], smoothing=smoothing)  # noqa: E731
         fit = lambda m: m.fit(train, n_symbols=K)  # noqa: E731
     else:
         import vlmc
@@ -66,6 +76,13 @@ def worker(spec_path):
         out["n_states"] = model.n_states
         if spec["score"]:
             out["log_loss"] = model.log_loss(test)
+            for other in spec.get("also", ()):  # the same tree, another predictive distribution
+                again = VLMM(max_memory=N, epsilon=spec["epsilon"], smoothing=other).fit(train, n_symbols=K)
+                out[f"log_loss_{other}"] = again.log_loss(test)
+        if hasattr(model, "selection_"):
+            chosen = model.selection_[model.selection_["chosen"]].iloc[0]
+            out.update(epsilon=model.epsilon_, max_memory=int(chosen["max_memory"]),
+                       cv_bits=float(chosen["bits_per_symbol"]))
     else:
         out["n_states"] = model.context_count
         if spec["score"]:
@@ -81,13 +98,18 @@ def worker(spec_path):
 
 
 # ----------------------------------------------------------- driver side
-def run(library, data, n_symbols, max_memory, epsilon=None, repeat=1, score=False):
-    """Fit in fresh subprocesses; median time, max peak memory, log-loss once."""
+def run(library, data, n_symbols, max_memory, epsilon=None, repeat=1, score=False,
+        smoothing=SMOOTHINGS[0], also=()):
+    """Fit in fresh subprocesses; median time, max peak memory, log-loss once.
+
+    ``also``: other smoothings to score the same (N, ε) with (not timed).
+    """
     results = []
     for r in range(repeat):
         with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
             json.dump(dict(library=library, data=data, n_symbols=n_symbols, max_memory=max_memory,
-                           epsilon=epsilon, score=score and r == 0), f)
+                           epsilon=epsilon, score=score and r == 0, smoothing=smoothing,
+                           also=list(also)), f)
         proc = subprocess.run([sys.executable, __file__, "--worker", f.name],
                               capture_output=True, text=True, check=False)
         Path(f.name).unlink()
@@ -161,23 +183,29 @@ def main():
               f"Alphabet of 10, context tree of depth {src10.depth} with {len(src10.contexts)} leaves; "
               "1M training tokens, 200k held-out. Entropy rate estimated on 10M fresh tokens: "
               f"**{rate:.4f} ± {rate_se:.4f}** bits/symbol; the source itself scores "
-              f"**{source_test:.4f}** on the held-out tokens (the floor; excess = model - this).", "",
-              "| library | N | ε | states | held-out bits/symbol | excess over the source |",
-              "|---|---|---|---|---|---|"]
-    best = None
-    for eps in (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6):
-        r = run("vlmm", str(path), 10, 20, epsilon=eps, score=True)
-        if best is None or r["log_loss"] < best[1]["log_loss"]:
-            best = (eps, r)
+              f"**{source_test:.4f}** on the held-out tokens (the floor; excess = model - this). "
+              "The same PST scored with both predictive distributions (`smoothing=`).", "",
+              "| library | N | ε | states | held-out bits/symbol | excess over the source "
+              "| Kneser-Ney bits/symbol | Kneser-Ney excess |",
+              "|---|---|---|---|---|---|---|---|"]
+    sweep = {}
+    for eps in sorted(EPSILONS, reverse=True):
+        r = run("vlmm", str(path), 10, 20, epsilon=eps, score=True, also=SMOOTHINGS[1:])
+        sweep[eps] = {SMOOTHINGS[0]: r["log_loss"], SMOOTHINGS[1]: r[f"log_loss_{SMOOTHINGS[1]}"]}
+        kn = sweep[eps][SMOOTHINGS[1]]
         lines.append(f"| vlmm | 20 | {eps:g} | {r['n_states']} | {r['log_loss']:.4f} | "
-                     f"{r['log_loss'] - source_test:+.4f} |")
+                     f"{r['log_loss'] - source_test:+.4f} | {kn:.4f} | {kn - source_test:+.4f} |")
         print(lines[-1], flush=True)
     r = run("vlmc", str(path), 10, 20, score=True)
     lines.append(f"| vlmc (BCT) | 20 | – | {r['n_states']} | {r['log_loss']:.4f} | "
-                 f"{r['log_loss'] - source_test:+.4f} |")
+                 f"{r['log_loss'] - source_test:+.4f} | – | – |")
     vlmc_excess = r["log_loss"] - source_test
-    lines += ["", f"Best ε for vlmm: {best[0]:g}, excess {best[1]['log_loss'] - source_test:+.4f} "
-              f"bits/symbol (vlmc BCT: {vlmc_excess:+.4f}).", ""]
+    best = {sm: min(sweep, key=lambda e: sweep[e][sm]) for sm in SMOOTHINGS}
+    lines += ["", f"Best ε for vlmm: {best[SMOOTHINGS[0]]:g}, excess "
+              f"{sweep[best[SMOOTHINGS[0]]][SMOOTHINGS[0]] - source_test:+.4f} bits/symbol with Witten-Bell; "
+              f"{best[SMOOTHINGS[1]]:g}, excess {sweep[best[SMOOTHINGS[1]]][SMOOTHINGS[1]] - source_test:+.4f} "
+              f"with Kneser-Ney (vlmc BCT: {vlmc_excess:+.4f}).", ""]
+    auto_cases = [("variable-order source, 1M tokens", str(path), 10, 20, sweep)]
 
     # ---- natural-language text --------------------------------------------
     text = TEXT.read_bytes()
@@ -186,27 +214,91 @@ def main():
     symbols, codes = np.unique(np.frombuffer(text, dtype=np.uint8), return_inverse=True)
     path = tmp / "text.npz"
     np.savez(path, train000=codes[:cut], test000=codes[cut:])
+    K = int(symbols.size)
 
     def conditional_bits(compress):
         return 8 * (len(compress(train_b + test_b)) - len(compress(train_b))) / len(test_b)
 
+    bz2_bits = conditional_bits(lambda b: bz2.compress(b, 9))
+    text_sweep, text_states = {}, {}
+    for N in (5, 8, 12, 20):
+        text_sweep[N] = {}
+        for eps in sorted(EPSILONS, reverse=True):
+            r = run("vlmm", str(path), K, N, epsilon=eps, score=True, also=SMOOTHINGS[1:])
+            text_sweep[N][eps] = {SMOOTHINGS[0]: r["log_loss"],
+                                  SMOOTHINGS[1]: r[f"log_loss_{SMOOTHINGS[1]}"]}
+            text_states[N, eps] = r["n_states"]
+            print(N, eps, text_sweep[N][eps], flush=True)
+    cells = [(N, e) for N in text_sweep for e in text_sweep[N]]
+    top = {sm: min(cells, key=lambda k: text_sweep[k[0]][k[1]][sm]) for sm in SMOOTHINGS}
     lines += ["## Natural-language text", "",
               f"`bench/data/gnu-licenses.txt` ({len(text):,} bytes of English: GPL-3, LGPL-3, "
               "GPL-2, LGPL-2.1, GPL-1 and GFDL-1.3 as Debian ships them, which their terms let "
               f"anyone copy verbatim), {symbols.size} distinct bytes; "
               "first 90% to train, last 10% held out (the second half of the GFDL, the one "
               "text not repeated in another licence). A compressor's rate is the extra compressed "
-              "size of the held-out part given the training part.", "",
+              "size of the held-out part given the training part; the vlmm rows are the best "
+              "(N, ε) of the sweep below for each smoothing.", "",
               "| method | held-out bits/byte |", "|---|---|",
-              f"| bz2 (level 9) | {conditional_bits(lambda b: bz2.compress(b, 9)):.3f} |",
+              f"| bz2 (level 9) | {bz2_bits:.3f} |",
               f"| xz (preset 9, extreme) | "
               f"{conditional_bits(lambda b: lzma.compress(b, preset=9 | lzma.PRESET_EXTREME)):.3f} |"]
-    for N, eps in ((5, 1e-4), (8, 3e-5), (8, 1e-5), (12, 1e-6)):
-        r = run("vlmm", str(path), int(symbols.size), N, epsilon=eps, score=True)
-        lines.append(f"| vlmm N={N}, ε={eps:g} ({r['n_states']} states) | {r['log_loss']:.3f} |")
-        print(lines[-1], flush=True)
-    r = run("vlmc", str(path), int(symbols.size), 8, score=True)
+    for sm in SMOOTHINGS:
+        N, eps = top[sm]
+        lines.append(f"| vlmm {sm}, N={N}, ε={eps:g} ({text_states[N, eps]} states) | "
+                     f"{text_sweep[N][eps][sm]:.3f} |")
+    r = run("vlmc", str(path), K, 8, score=True)
     lines.append(f"| vlmc BCT, depth 8 ({r['n_states']} contexts) | {r['log_loss']:.3f} |")
+    kn_best = text_sweep[top[SMOOTHINGS[1]][0]][top[SMOOTHINGS[1]][1]][SMOOTHINGS[1]]
+    lines += ["", f"Kneser-Ney against bz2: {kn_best:.3f} / {bz2_bits:.3f} = {kn_best / bz2_bits:.3f} "
+              f"(goal: at most 1.05, **{'met' if kn_best <= 1.05 * bz2_bits else 'not met'}**).", "",
+              "Every (N, ε), both smoothings (held-out bits/byte):", "",
+              "| N | ε | states | Witten-Bell | Kneser-Ney |", "|---|---|---|---|---|"]
+    for N in text_sweep:
+        for eps, v in text_sweep[N].items():
+            lines.append(f"| {N} | {eps:g} | {text_states[N, eps]} | {v[SMOOTHINGS[0]]:.3f} | "
+                         f"{v[SMOOTHINGS[1]]:.3f} |")
+    auto_cases += [(f"text, N={N}", str(path), K, N, text_sweep[N]) for N in (12, 20)]
+
+    # ---- epsilon="auto" -----------------------------------------------------
+    lines += ["", "## ε chosen by cross-validation (`epsilon=\"auto\"`)", "",
+              "5-fold cross-validated held-out log-loss over the default grid (decades and half-decades "
+              "from 1e-6 to 1e-2, searched coarse to fine), folds over the 10 training sequences of the "
+              "source and 5 contiguous blocks of the one text, then a fit on all the training data at "
+              "the chosen ε. Held-out = the same held-out data as above; best grid value = the best "
+              "held-out loss of single fits over the same grid (the sweeps above). Times: median of "
+              f"{args.repeat} fits in fresh processes, auto against single fits of the same smoothing "
+              "in this run.", "",
+              "| data | smoothing | N | chosen ε | CV bits/symbol | held-out | best grid ε "
+              "| its held-out | gap | auto (s) | fit at chosen ε (s) | ratio | fit at ε=1e-4 (s) | ratio "
+              "| peak MB auto / fit |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    verdicts = []
+    for name, data, n_sym, N, grid_losses in auto_cases:
+        for sm in SMOOTHINGS:
+            auto = run("vlmm", data, n_sym, N, epsilon="auto", repeat=args.repeat, score=True,
+                       smoothing=sm)
+            at_chosen = run("vlmm", data, n_sym, N, epsilon=auto["epsilon"], repeat=args.repeat,
+                            smoothing=sm)
+            default = run("vlmm", data, n_sym, N, epsilon=1e-4, repeat=args.repeat, smoothing=sm)
+            best_eps = min(grid_losses, key=lambda e: grid_losses[e][sm])
+            gap = auto["log_loss"] - grid_losses[best_eps][sm]
+            ratio = auto["seconds"] / at_chosen["seconds"]
+            ratio_default = auto["seconds"] / default["seconds"]
+            lines.append(f"| {name} | {sm} | {N} | {auto['epsilon']:g} | {auto['cv_bits']:.4f} | "
+                         f"{auto['log_loss']:.4f} | {best_eps:g} | {grid_losses[best_eps][sm]:.4f} | "
+                         f"{gap:+.4f} | {auto['seconds']:.2f} | {at_chosen['seconds']:.2f} | {ratio:.1f} | "
+                         f"{default['seconds']:.2f} | {ratio_default:.1f} | "
+                         f"{auto['peak_mb']:.0f} / {at_chosen['peak_mb']:.0f} |")
+            print(lines[-1], flush=True)
+            verdicts.append((name, sm, gap, ratio, ratio_default))
+    lines += ["", "Claims (issue 13): the choice within 0.002 bits/symbol of the best grid value; "
+              "auto at most 5x a single fit on the source."]
+    for name, sm, gap, ratio, ratio_default in verdicts:
+        met = "met" if max(ratio, ratio_default) <= 5 else "not met"
+        cost = (f"; cost {ratio:.1f}x the fit at the chosen ε, {ratio_default:.1f}x the fit at "
+                f"ε=1e-4 (**{met}**)" if name.startswith("variable") else "")
+        lines.append(f"- {name}, {sm}: gap {gap:+.4f} (**{'met' if gap <= 0.002 else 'not met'}**){cost}")
     _io.write_text(args.out, "\n".join(lines) + "\n")
     print("\n".join(lines))
 

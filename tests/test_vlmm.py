@@ -8,8 +8,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import reference as ref
-from vlmm import VLMM
-from vlmm.sources import ContextTreeSource
+from vlmm import VLMM, NotFittedError
+from vlmm.data.sources import ContextTreeSource
 
 # ----------------------------------------------------------------- toy example
 # The sequence 0 1 0 1 0 2 with N = 2, worked by hand.
@@ -298,8 +298,12 @@ def test_bad_sequences(seqs, exc, match):
 
 
 def test_bad_use_after_fit():
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(NotFittedError, match="fit"):
         VLMM(2).predict_proba([0])
+    with pytest.raises(ValueError, match="fit"):
+        VLMM(2).step([0], [0])
+    with pytest.raises(AttributeError, match="fit"):
+        VLMM(2).sample(3)
     with pytest.raises(ValueError, match="n_symbols"):
         VLMM(2).fit([0, 3], n_symbols=2)
     m = VLMM(2, 0.0).fit([0, 1, 2, 0, 1])
@@ -343,7 +347,8 @@ def test_bad_model_files(tmp_path):
         (lambda d: d["contexts"][4].__setitem__(2, [5]), "more often than its parent"),
         (lambda d: d["contexts"][1].__setitem__(2, [-1]), "positive integer counts"),
         (lambda d: d["contexts"][1].__setitem__(1, [9]), "alphabet"),
-        (lambda d: d.update(start_counts=[[[2, 2], 1]]), "start_counts"),
+        (lambda d: d["contexts"].__setitem__(1, [[0], [0, 1, 2], [2, 2, 1]]),
+         "less often than its extensions"),
     ]:
         bad = json.loads(text)
         change(bad)

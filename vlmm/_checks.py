@@ -3,6 +3,40 @@ import numbers
 
 import numpy as np
 
+MODES = ("stochastic", "ml")
+
+
+class NotFittedError(ValueError, AttributeError):
+    """A model was used before ``fit`` (a ValueError and an AttributeError, as scikit-learn's)."""
+
+
+def check_mode(mode, name="mode"):
+    """``"stochastic"`` (sample each transition) or ``"ml"`` (take the most likely one)."""
+    if not isinstance(mode, str) or mode not in MODES:
+        raise ValueError(f"{name} must be 'stochastic' or 'ml', got {mode!r}")
+    return mode
+
+
+def check_window(window, name="window"):
+    """A Savitzky-Golay window: None (central differences) or an odd integer >= 3."""
+    if window is None:
+        return None
+    window = check_int(window, name, minimum=3)
+    if window % 2 == 0:
+        raise ValueError(f"{name} must be odd, got {window}")
+    return window
+
+
+def check_index_array(values, name, size):
+    """Integer indices 0 .. size - 1, as an int64 array of any shape."""
+    arr = np.asarray(values)
+    if arr.dtype == object or arr.dtype.kind == "b" or (arr.size and arr.dtype.kind not in "iu"):
+        raise TypeError(f"{name} must hold integers, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64, copy=False)
+    if arr.size and (arr.min() < 0 or arr.max() >= size):
+        raise ValueError(f"{name} must lie in 0 .. {size - 1}, got values from {arr.min()} to {arr.max()}")
+    return arr
+
 
 def check_int(value, name, minimum=None):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):

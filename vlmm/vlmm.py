@@ -18,59 +18,115 @@ What counts as what, since the paper's state counts are compared with ours:
   "exceeds"; the two differ only where ΔH equals ε exactly, in practice only at
   ε = 0, where ">=" makes ``epsilon=0`` the full N-th order model.
 * The PST is every significant context of length <= N plus all its suffixes
-  (and the empty context).
+  (and the empty context). ``n_contexts`` counts its nodes, ``n_leaves`` the
+  nodes no longer context extends.
 * The states Q are every substring of a PST context. Prefixes are needed as
   well as suffixes (Ron, Singer and Tishby's PST-to-automaton construction):
   with them, τ(q, a) = the longest suffix of q·a in Q is always the state of
   the whole history. A state added only for closure predicts with its longest
   suffix in the PST, so the automaton and the tree give the same predictions.
-  ``n_states`` counts Q; ``n_contexts`` counts the PST.
+  ``n_states`` counts Q, the largest of the three counts.
 * γ(q, ·) is the maximum-likelihood estimate of equation 6 at q's PST context.
   Every context was followed by some symbol in training (that is how it was
   counted), so every state has a continuation and generation never stalls;
   nor does it ever take a transition of probability zero.
-* π(q) is the relative frequency with which q is the state a training token is
-  emitted from. The paper uses π to start "entirely hypothetical" sequences
+* π(q) is the relative frequency with which q is the PST context that predicts
+  a training token (so π is zero on states added only for closure). It is
+  read off the counts: v(q) minus the counts of q's one-symbol extensions in
+  the PST. The paper uses π to start "entirely hypothetical" sequences
   anywhere in the routine; with one training sequence (as for the paper's
   silhouettes) the states at sequence starts alone would make π a point mass.
 
 Prediction (:meth:`VLMM.predict_proba`, :meth:`VLMM.log_loss`) needs a proper,
-strictly positive distribution, which the paper's back-off is not. We use
-interpolated Witten-Bell smoothing (PPM's escape method C, blended) along the
-suffix chain of the matching context: with u(w) distinct symbols seen after w,
+strictly positive distribution, which the paper's back-off is not. By default
+(``smoothing="witten-bell"``) we use interpolated Witten-Bell smoothing (PPM's
+escape method C, blended) along the suffix chain of the matching context: with
+u(w) distinct symbols seen after w,
 
     P(a | w) = (v(wa) + u(w) P(a | w')) / (v(w) + u(w)),    w' = w without its oldest symbol,
 
 bottoming out in the uniform distribution 1/|Σ|. It has no free parameter.
+
+``smoothing="kneser-ney"`` (beyond the paper) is interpolated Kneser-Ney with
+modified discounts (Chen and Goodman 1998) on the same chain. The matching
+context predicts from its counts, each shorter context on its chain from
+continuation counts N1+(•w a), the number of distinct symbols b with
+v(b w a) > 0 (how many contexts a is new in, rather than how often it follows):
+
+    P(a | w) = (max(c(wa) - D(c(wa)), 0) + Σ_b D(c(wb)) P(a | w')) / Σ_b c(wb),
+
+with c = v at the matching context and c = N1+ below it, and discounts D1, D2,
+D3+ per depth from the count-of-counts of the PST's counts (for the matching
+context) and of the continuation counts of contexts with an extension in the
+PST (:func:`vlmm.selection.kn_discounts`). It has no free parameter either. A
+pruned PST keeps the continuation counts of the contexts that use them, which
+the pruned extensions would otherwise take with them.
+
+The batch methods :meth:`VLMM.step` (τ), :meth:`VLMM.sample_start` (π),
+:meth:`VLMM.sample` (chains advancing in lockstep) and :meth:`VLMM.recognise`
+are what the behaviour models build on.
 """
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import _io
-from ._checks import check_float, check_int, check_rng, check_sequences, check_symbols
+from ._checks import (NotFittedError, check_float, check_index_array, check_int, check_mode, check_rng,
+                      check_sequences, check_symbols)
+from .selection import _classes, _grid, check_cv, check_epsilon, count_of_counts, cross_validate, kn_discounts
 
 FORMAT = "vlmm-model"
-VERSION = 1
+VERSION = 3
+SMOOTHINGS = ("witten-bell", "kneser-ney")
+SELECTION_COLUMNS = ["max_memory", "epsilon", "bits_per_symbol", "se", "n_contexts", "chosen"]
 
 _NO_FIT = "this VLMM is not fitted yet: call fit(sequences) first"
+
+
+# --------------------------------------------------------------------- helpers
+def _check_training(sequences, n_symbols):
+    """Training sequences as int64 arrays, and |Σ| (default: the largest symbol + 1)."""
+    seqs = check_sequences(sequences, "sequences")
+    top = max(int(s.max()) for s in seqs) + 1
+    if n_symbols is None:
+        n_symbols = top
+    n_symbols = check_int(n_symbols, "n_symbols", minimum=1)
+    if n_symbols < top:
+        raise ValueError(f"n_symbols={n_symbols} but sequences hold symbol {top - 1}")
+    return seqs, n_symbols
+
+
+def _lookup(sorted_keys, keys):
+    """Position of each key in a sorted key array, and whether it is there."""
+    if sorted_keys.size == 0:
+        return np.zeros(np.shape(keys), dtype=np.intp), np.zeros(np.shape(keys), dtype=bool)
+    k = np.searchsorted(sorted_keys, keys)
+    np.minimum(k, sorted_keys.size - 1, out=k)
+    return k, sorted_keys[k] == keys
+
+
+def _index_dtype(n):
+    """The smaller integer type that holds 0 .. n."""
+    return np.int32 if n < np.iinfo(np.int32).max else np.int64
 
 
 def _unique_inverse(keys, key_range):
     """``np.unique(keys, return_inverse=True, return_counts=True)`` for int keys.
 
     Uses a counting pass when the key range is small relative to the number of
-    keys (the common case at short memories), a sort otherwise.
+    keys (the common case at short memories), a sort otherwise. The inverse
+    uses the smallest index type that fits.
     """
     if key_range <= max(4 * keys.size, 1 << 16):
         counts = np.bincount(keys, minlength=key_range)
         present = np.flatnonzero(counts)
-        remap = np.empty(key_range, dtype=np.int64)
-        remap[present] = np.arange(present.size)
+        remap = np.empty(key_range, dtype=_index_dtype(present.size))
+        remap[present] = np.arange(present.size, dtype=remap.dtype)
         return present, remap[keys], counts[present]
     uniq, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
-    return uniq, inverse, counts
+    return uniq, inverse.astype(_index_dtype(uniq.size), copy=False), counts
 
 
 def _delta_h(pair_ctx, pair_count, ctx_count, parent_pair_count, parent_count, v0, n_ctx):
@@ -88,73 +144,17 @@ def _delta_h(pair_ctx, pair_count, ctx_count, parent_pair_count, parent_count, v
     return np.maximum(np.bincount(pair_ctx, weights=terms, minlength=n_ctx) / v0, 0.0)
 
 
-def _count_prefix_tree(seqs, n_symbols, max_memory, epsilon):
-    """Count contexts up to length N and keep the PST (see the module docstring).
+def _extension_bound(count, v0):
+    """An upper bound on ΔH of every extension of a context counted ``count`` times.
 
-    Returns the PST as arrays in depth order: ``parent`` (index of the context
-    without its oldest symbol; -1 for the root), ``sym`` (the oldest symbol),
-    ``depth``, and the next-symbol counts as CSR (``ptr``, ``pair_sym``,
-    ``pair_count``), plus ``v0``.
-
-    Positions whose current context w has (v(w)/v0) ln v(w) < ε are dropped
-    before the next level: every extension u·w has P(uw) <= v(w)/v0 and a KL
-    divergence of at most ln v(w) (each predicted symbol has probability at
-    least 1/v(w) under its parent), so no extension can be significant.
+    For an extension y = u·p of a context p (p = w or one of w's extensions),
+    each next symbol a has P(a|p) = v(pa)/v(p) >= v(ya)/v(p), so
+    KL(P(·|y) || P(·|p)) <= ln(v(p)/v(y)) and
+    ΔH(y, p) <= (v(y)/v0) ln(v(p)/v(y)) <= v(p)/(e v0) <= v(w)/(e v0);
+    also ΔH(y, p) <= (v(y)/v0) ln v(p) <= (v(w)/v0) ln v(w). Returns
+    min(v ln v, v/e) / v0, non-decreasing in v.
     """
-    K = n_symbols
-    x = np.concatenate(seqs)
-    offset = np.concatenate([np.arange(s.size) for s in seqs])  # index within its sequence
-    v0 = x.size
-
-    # Level 0: the empty context precedes every token.
-    pos = np.arange(v0)
-    ctx = np.zeros(v0, dtype=np.int64)
-    count = np.array([v0], dtype=np.int64)
-    pk, _, pc = _unique_inverse(x, K)
-    levels = [dict(parent=np.array([-1]), sym=np.array([-1]), count=count, pk=pk, pc=pc,
-                   significant=np.array([True]))]
-
-    for n in range(1, max_memory + 1):
-        prev = levels[-1]
-        c = prev["count"]
-        extendable = c * np.log(c) / v0 >= epsilon if epsilon > 0 else np.ones(c.size, bool)
-        keep = extendable[ctx] & (offset[pos] >= n)
-        if not keep.any():
-            break
-        pos, parent = pos[keep], ctx[keep]
-        uniq, ctx, count = _unique_inverse(parent * K + x[pos - n], c.size * K)
-        pk, _, pc = _unique_inverse(ctx * K + x[pos], uniq.size * K)
-        par = uniq // K
-        pair_ctx, pair_sym = pk // K, pk % K
-        j = np.searchsorted(prev["pk"], par[pair_ctx] * K + pair_sym)
-        dh = _delta_h(pair_ctx, pc, count, prev["pc"][j], c[par[pair_ctx]], v0, uniq.size)
-        levels.append(dict(parent=par, sym=uniq % K, count=count, pk=pk, pc=pc,
-                           significant=dh >= epsilon))
-
-    # Suffix closure: a context is in the PST when it or an extension is significant.
-    in_pst = [lv["significant"].copy() for lv in levels]
-    for n in range(len(levels) - 1, 0, -1):
-        in_pst[n - 1][levels[n]["parent"][in_pst[n]]] = True
-
-    parent, sym, depth, ptr_counts, pair_sym, pair_count = [], [], [], [], [], []
-    prev_map, start = None, 0
-    for n, lv in enumerate(levels):
-        sel = np.flatnonzero(in_pst[n])
-        new_id = np.full(in_pst[n].size, -1, dtype=np.int64)
-        new_id[sel] = start + np.arange(sel.size)
-        parent.append(prev_map[lv["parent"][sel]] if n else np.array([-1]))
-        sym.append(lv["sym"][sel])
-        depth.append(np.full(sel.size, n))
-        pair_ctx = lv["pk"] // K
-        keep = in_pst[n][pair_ctx]
-        ptr_counts.append(np.bincount(new_id[pair_ctx[keep]] - start, minlength=sel.size))
-        pair_sym.append(lv["pk"][keep] % K)
-        pair_count.append(lv["pc"][keep])
-        prev_map, start = new_id, start + sel.size
-    ptr = np.concatenate([[0], np.cumsum(np.concatenate(ptr_counts))])
-    return dict(parent=np.concatenate(parent), sym=np.concatenate(sym),
-                depth=np.concatenate(depth), ptr=ptr,
-                pair_sym=np.concatenate(pair_sym), pair_count=np.concatenate(pair_count))
+    return np.minimum(count * np.log(count), count / np.e) / v0
 
 
 def _segment_ranges(starts, lengths):
@@ -165,6 +165,375 @@ def _segment_ranges(starts, lengths):
     return np.repeat(starts, lengths) + np.arange(total) - first[seg], seg
 
 
+# -------------------------------------------------------------------- counting
+def _layout(seqs, n_symbols):
+    """The sequences laid end to end, each after one boundary symbol |Σ|.
+
+    Returns the buffer ``x`` and ``pos``, the buffer index of every real token
+    (in order): a context that would reach a boundary has left its sequence.
+    """
+    K = n_symbols
+    lengths = np.array([s.size for s in seqs])
+    x = np.full(int(lengths.sum()) + lengths.size, K, dtype=np.uint8 if K < 255 else _index_dtype(K))
+    real = np.ones(x.size, dtype=bool)
+    real[np.concatenate([[0], np.cumsum(lengths + 1)[:-1]])] = False
+    x[real] = np.concatenate(seqs)
+    return x, np.flatnonzero(real).astype(_index_dtype(x.size))
+
+
+def _count_levels(seqs, n_symbols, max_memory, epsilon, track=False):
+    """Count every context up to length N that can matter at threshold ε.
+
+    Returns one dict per level n = 0 .. (at most) N, with the level's contexts
+    sorted by (parent, oldest symbol): ``parent`` (index into level n - 1),
+    ``sym``, ``count`` v(w), ``bound`` (:func:`_extension_bound`), ``dh`` (equation 5
+    against the parent; +inf for the root), and the next-symbol counts as
+    sorted pair keys ``pk`` = context * |Σ| + a with counts ``pc``,
+    ``parent_pair`` (the pair (w', a) of the parent w' for each pair (w, a)) and
+    ``cont``, the continuation count N1+(•w a): the number of distinct symbols
+    b with v(b w a) > 0 (0 where the extensions of w were not counted). With
+    ``track``, each level also keeps ``pos`` (the buffer index of every token
+    the level's contexts precede, see :func:`_layout`) and ``pair_of`` (the
+    pair each of those tokens is).
+
+    A position whose current context w has a bound below ε is not extended:
+    no extension of w, however long, can be significant. A context is
+    therefore counted exactly when every proper suffix of it passes this
+    bound, and its counts are then complete.
+    """
+    K = n_symbols
+    x, pos = _layout(seqs, K)
+    v0 = pos.size
+    ctx = np.zeros(v0, dtype=np.int32)
+    pk, pair_of, pc = _unique_inverse(x[pos], K)
+    count = np.array([v0], dtype=np.int64)
+    levels = [dict(parent=np.array([-1]), sym=np.array([-1]), count=count, pk=pk, pc=pc,
+                   parent_pair=np.zeros(pk.size, dtype=np.intp), dh=np.array([np.inf]))]
+    if track:
+        levels[0].update(pos=pos, pair_of=pair_of)
+    del pair_of
+    for n in range(1, max_memory + 1):
+        prev = levels[-1]
+        c = prev["count"]
+        prev["bound"] = _extension_bound(c, v0)
+        back = x[pos - n]
+        keep = back != K
+        if epsilon > 0:
+            keep &= (prev["bound"] >= epsilon)[ctx]
+        if not keep.any():
+            break
+        if not keep.all():
+            pos, back, ctx = pos[keep], back[keep], ctx[keep]
+        del keep
+        key_type = _index_dtype(c.size * K)
+        uniq, ctx, count = _unique_inverse(ctx.astype(key_type) * K + back, c.size * K)
+        del back
+        pair_type = _index_dtype(uniq.size * K)
+        pk, pair_of, pc = _unique_inverse(ctx.astype(pair_type) * K + x[pos], uniq.size * K)
+        par = uniq // K
+        pair_ctx, pair_sym = pk // K, pk % K
+        j = np.searchsorted(prev["pk"], par[pair_ctx] * K + pair_sym)
+        prev["cont"] = np.bincount(j, minlength=prev["pk"].size)
+        dh = _delta_h(pair_ctx, pc, count, prev["pc"][j], c[par[pair_ctx]], v0, uniq.size)
+        levels.append(dict(parent=par, sym=uniq % K, count=count, pk=pk, pc=pc, parent_pair=j, dh=dh))
+        if track:
+            levels[-1].update(pos=pos, pair_of=pair_of)
+        del pair_of
+    last = levels[-1]
+    last["bound"] = _extension_bound(last["count"], v0)
+    last["cont"] = np.zeros(last["pk"].size, dtype=np.int64)
+    return levels
+
+
+def _prune(levels, epsilon, max_memory):
+    """Which contexts of counted levels are in the PST at threshold ε and memory N.
+
+    A context is significant when it was counted at ε (every proper suffix
+    passes the bound of :func:`_count_levels`, and v(w) > 0) and ΔH >= ε; the
+    PST is every significant context of length <= N and all their suffixes.
+    Counting once at a small ε and pruning here at a larger one gives exactly
+    the PST of counting at the larger one.
+    """
+    depth = min(max_memory, len(levels) - 1)
+    reach = np.array([np.inf])
+    significant = [np.array([True])]
+    for n in range(1, depth + 1):
+        lv, up = levels[n], levels[n - 1]
+        reach = np.minimum(reach, up["bound"])[lv["parent"]]
+        significant.append((lv["count"] > 0) & (lv["dh"] >= epsilon) & (reach >= epsilon))
+    in_pst = significant
+    for n in range(depth, 0, -1):
+        in_pst[n - 1][levels[n]["parent"][in_pst[n]]] = True
+    return in_pst
+
+
+def _assemble(levels, in_pst, n_symbols):
+    """The PST (as :func:`_count_prefix_tree` returns it) from counted levels and a selection.
+
+    Pairs with a zero count (possible in counts derived by subtraction) are
+    left out. Continuation counts are kept for contexts with an extension in
+    the PST (the only ones that ever predict from them) and zero elsewhere.
+    """
+    K = n_symbols
+    parent, sym, depth, ptr_counts, pair_sym, pair_count, pair_cont = [], [], [], [], [], [], []
+    prev_map, start = None, 0
+    for n, sel_mask in enumerate(in_pst):
+        lv = levels[n]
+        sel = np.flatnonzero(sel_mask)
+        new_id = np.full(sel_mask.size, -1, dtype=np.int64)
+        new_id[sel] = start + np.arange(sel.size)
+        parent.append(prev_map[lv["parent"][sel]] if n else np.array([-1]))
+        sym.append(lv["sym"][sel])
+        depth.append(np.full(sel.size, n))
+        inner = np.zeros(sel_mask.size, dtype=bool)
+        if n + 1 < len(in_pst):
+            inner[levels[n + 1]["parent"][in_pst[n + 1]]] = True
+        pair_ctx = lv["pk"] // K
+        keep = sel_mask[pair_ctx] & (lv["pc"] > 0)
+        ptr_counts.append(np.bincount(new_id[pair_ctx[keep]] - start, minlength=sel.size))
+        pair_sym.append(lv["pk"][keep] % K)
+        pair_count.append(lv["pc"][keep])
+        pair_cont.append(np.where(inner[pair_ctx[keep]], lv["cont"][keep], 0))
+        prev_map, start = new_id, start + sel.size
+    ptr = np.concatenate([[0], np.cumsum(np.concatenate(ptr_counts))])
+    return dict(parent=np.concatenate(parent).astype(np.int64), sym=np.concatenate(sym).astype(np.int64),
+                depth=np.concatenate(depth), ptr=ptr.astype(np.int64),
+                pair_sym=np.concatenate(pair_sym).astype(np.int64),
+                pair_count=np.concatenate(pair_count).astype(np.int64),
+                pair_cont=np.concatenate(pair_cont).astype(np.int64))
+
+
+def _count_prefix_tree(seqs, n_symbols, max_memory, epsilon):
+    """Count contexts up to length N and keep the PST (see the module docstring).
+
+    Returns the PST as arrays in depth order: ``parent`` (index of the context
+    without its oldest symbol; -1 for the root), ``sym`` (the oldest symbol),
+    ``depth``, and the next-symbol counts as CSR (``ptr``, ``pair_sym``,
+    ``pair_count``, and ``pair_cont`` the continuation counts of
+    :func:`_count_levels`).
+    """
+    levels = _count_levels(seqs, n_symbols, max_memory, epsilon)
+    return _assemble(levels, _prune(levels, epsilon, max_memory), n_symbols)
+
+
+# ------------------------------------------------------- the automaton, in parts
+@dataclass
+class _Tree:
+    """The PST: contexts in depth order, next-symbol counts as CSR, smoothing tables."""
+    parent: np.ndarray      # context without its oldest symbol (-1 for the root)
+    sym: np.ndarray         # its oldest symbol
+    depth: np.ndarray
+    ptr: np.ndarray         # next symbols of context c: pair_sym[ptr[c]:ptr[c + 1]]
+    pair_sym: np.ndarray
+    pair_count: np.ndarray  # v(w a)
+    count: np.ndarray       # v(w)
+    distinct: np.ndarray    # u(w), the number of distinct next symbols (Witten-Bell)
+    pair_keys: np.ndarray   # c * |Σ| + a, sorted: for looking up v(w a)
+    delta_h: np.ndarray     # equation 5 against the parent (NaN for the root)
+    pair_cont: np.ndarray   # N1+(•w a), for contexts with an extension in the PST (Kneser-Ney)
+    _kn: list = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def from_counts(cls, raw, n_symbols):
+        K = n_symbols
+        parent, ptr, pair_sym, pair_count = raw["parent"], raw["ptr"], raw["pair_sym"], raw["pair_count"]
+        count = np.add.reduceat(pair_count, ptr[:-1])
+        distinct = np.diff(ptr)
+        owner = np.repeat(np.arange(parent.size), distinct)
+        pair_keys = owner * K + pair_sym
+        delta_h = np.full(parent.size, np.nan)
+        if parent.size > 1:
+            ok = owner > 0
+            j = np.searchsorted(pair_keys, parent[owner[ok]] * K + pair_sym[ok])
+            dh = _delta_h(owner[ok], pair_count[ok], count, pair_count[j], count[parent[owner[ok]]],
+                          count[0], parent.size)
+            delta_h[1:] = dh[1:]
+        pair_cont = raw.get("pair_cont")
+        if pair_cont is None:
+            pair_cont = np.zeros(pair_count.size, dtype=np.int64)
+        return cls(parent, raw["sym"], raw["depth"], ptr, pair_sym, pair_count, count, distinct,
+                   pair_keys, delta_h, pair_cont)
+
+    def kneser_ney(self):
+        """Interpolated Kneser-Ney tables (module docstring), computed once.
+
+        Returns per pair the discounted count max(c - D(c), 0) of the raw and
+        of the continuation counts, and per context the raw total v(w), the
+        continuation total Σ_a N1+(•w a), and the back-off masses Σ_a D(c).
+        Discounts are estimated per depth from the count-of-counts of the
+        PST's pairs (raw counts) and of its inner contexts' pairs
+        (continuation counts).
+        """
+        if self._kn is None:
+            depth_max = int(self.depth.max())
+            owner = np.repeat(np.arange(self.parent.size), self.distinct)
+            d = self.depth[owner]
+            tables = []
+            for values in (self.pair_count, self.pair_cont):
+                D = kn_discounts(count_of_counts(values, d, depth_max + 1))
+                disc = D[d, _classes(values)]
+                mass = np.bincount(owner, weights=disc, minlength=self.parent.size)
+                total = np.bincount(owner, weights=values, minlength=self.parent.size)
+                tables.append((np.maximum(values - disc, 0), total, mass))
+            self._kn = tables
+        return self._kn
+
+    @property
+    def leaves(self):
+        """Contexts that no longer context in the PST extends."""
+        has_child = np.zeros(self.parent.size, dtype=bool)
+        has_child[self.parent[1:]] = True
+        return np.flatnonzero(~has_child)
+
+    def occupancy(self):
+        """Training tokens each context predicts: v(w) minus v of its extensions a·w."""
+        children = np.bincount(self.parent[1:], weights=self.count[1:], minlength=self.parent.size)
+        return self.count - children.astype(np.int64)
+
+
+@dataclass
+class _States:
+    """Q: every substring of a PST context, in depth order (``states[0]`` is the root)."""
+    parent: np.ndarray      # the state without its oldest symbol
+    sym: np.ndarray         # its oldest symbol
+    depth: np.ndarray
+    child_keys: np.ndarray  # parent * |Σ| + sym of states 1.., sorted: for walking suffixes
+    context: np.ndarray     # the PST context each state predicts with (its longest suffix in the PST)
+    of_context: np.ndarray  # the state of each PST context
+    prefix: np.ndarray      # the state without its newest symbol (-1 for the root)
+    last: np.ndarray        # its newest symbol
+
+    @classmethod
+    def from_tree(cls, tree, n_symbols):
+        """The states of a PST (suffix-closed, so Q is the prefixes of its contexts).
+
+        The length-n prefix of a·p (a the oldest symbol, p the parent) is
+        a·(length n-1 prefix of p): one integer key, id(prefix of p) * |Σ| + a,
+        per context and length.
+        """
+        K = n_symbols
+        n_pst = tree.parent.size
+        depth_max = int(tree.depth.max())
+        pre = np.zeros(n_pst, dtype=np.int64)      # id of each context's length-n prefix
+        last = np.full(n_pst, -1, dtype=np.int64)  # newest symbol of that prefix
+        of_context = np.zeros(n_pst, dtype=np.int64)
+        keys_by_depth, prefix_of, last_of = [], [np.array([-1])], [np.array([-1])]
+        n_states = 1
+        for n in range(1, depth_max + 1):
+            w = np.flatnonzero(tree.depth >= n)
+            keys = pre[tree.parent[w]] * K + tree.sym[w]
+            uniq, inverse = np.unique(keys, return_inverse=True)
+            last_w = tree.sym[w] if n == 1 else last[tree.parent[w]]
+            rep = np.zeros(uniq.size, dtype=np.int64)
+            rep[inverse[::-1]] = w[::-1]  # one context having each state as prefix
+            prefix_of.append(pre[rep] if n > 1 else np.zeros(uniq.size, dtype=np.int64))
+            pre = np.zeros(n_pst, dtype=np.int64)
+            pre[w] = n_states + inverse
+            new_last = np.full(n_pst, -1, dtype=np.int64)
+            new_last[w] = last_w
+            last = new_last
+            last_of.append(last[rep])
+            at_n = w[tree.depth[w] == n]
+            of_context[at_n] = pre[at_n]
+            keys_by_depth.append(uniq)
+            n_states += uniq.size
+        child_keys = np.concatenate(keys_by_depth) if keys_by_depth else np.zeros(0, np.int64)
+        depth = np.concatenate([[0]] + [np.full(k.size, n + 1) for n, k in enumerate(keys_by_depth)])
+        parent = np.concatenate([[-1], child_keys // K])
+        sym = np.concatenate([[-1], child_keys % K])
+        # Each state's PST context: itself if it is one, else its parent's.
+        context = np.full(n_states, -1, dtype=np.int64)
+        context[of_context] = np.arange(n_pst)
+        first = np.searchsorted(depth, np.arange(depth_max + 2))
+        for n in range(1, depth_max + 1):
+            block = np.arange(first[n], first[n + 1])
+            plain = block[context[block] < 0]
+            context[plain] = context[parent[plain]]
+        return cls(parent, sym, depth, child_keys, context, of_context,
+                   np.concatenate(prefix_of), np.concatenate(last_of))
+
+    @property
+    def size(self):
+        return self.parent.size
+
+    @property
+    def first(self):
+        """Index of the first state of each depth 0 .. N + 1."""
+        return np.searchsorted(self.depth, np.arange(self.depth[-1] + 2))
+
+    def walk(self, x, pos, floor, max_memory, n_symbols):
+        """Longest suffix in Q of ``x[floor .. pos]`` for every position, vectorised.
+
+        ``floor`` (per position) is the first index the memory may reach back to.
+        """
+        cur = np.zeros(pos.size, dtype=np.int64)
+        active = np.flatnonzero(pos >= floor)
+        for j in range(max_memory):
+            if active.size == 0 or self.child_keys.size == 0:
+                break
+            k, hit = _lookup(self.child_keys, cur[active] * n_symbols + x[pos[active] - j])
+            active, k = active[hit], k[hit]
+            cur[active] = k + 1
+            active = active[pos[active] - j - 1 >= floor[active]]
+        return cur
+
+    def truncate(self, states, length, max_memory):
+        """The suffix of each state's memory with at most ``length`` symbols."""
+        states = states.copy()
+        for _ in range(max_memory):
+            long = self.depth[states] > length
+            if not long.any():
+                break
+            states[long] = self.parent[states[long]]
+        return states
+
+
+@dataclass
+class _Transitions:
+    """τ and γ as CSR over states: state q's transitions are ``ptr[q]:ptr[q + 1]``."""
+    ptr: np.ndarray
+    keys: np.ndarray    # q * |Σ| + a, sorted
+    sym: np.ndarray
+    prob: np.ndarray    # γ(q, a), equation 6
+    next: np.ndarray    # τ(q, a)
+    cum: np.ndarray     # q + cumulative γ within q's row: one searchsorted samples every chain
+    ml: np.ndarray      # the most likely transition of each state (ties: the smallest symbol)
+
+    @classmethod
+    def from_states(cls, tree, states, n_symbols):
+        K = n_symbols
+        ctx = states.context
+        lengths = tree.distinct[ctx]
+        src, owner = _segment_ranges(tree.ptr[ctx], lengths)
+        sym = tree.pair_sym[src]
+        ptr = np.concatenate([[0], np.cumsum(lengths)])
+        keys = owner * K + sym
+        # τ(q, a): the state q·a if it exists, else τ(q without its oldest symbol, a).
+        append_keys = states.prefix[1:] * K + states.last[1:]
+        order = np.argsort(append_keys)
+        append_keys, append_state = append_keys[order], order + 1
+        nxt = np.zeros(sym.size, dtype=np.int64)
+        first = states.first
+        for n in range(0, int(states.depth[-1]) + 1):
+            lo, hi = ptr[first[n]], ptr[first[n + 1]]
+            k, hit = _lookup(append_keys, keys[lo:hi])
+            block = np.where(hit, append_state[k] if append_keys.size else 0, 0)
+            if n > 0:
+                miss = np.flatnonzero(~hit)
+                back = states.parent[owner[lo:hi][miss]] * K + sym[lo:hi][miss]
+                block[miss] = nxt[np.searchsorted(keys[:lo], back)]
+            nxt[lo:hi] = block
+        # Sampling table from integer cumulative counts, so each row ends at exactly q + 1.
+        count = tree.pair_count[src]
+        total = tree.count[ctx[owner]]
+        cum = np.cumsum(count)
+        row_start = np.concatenate([[0], cum[ptr[1:-1] - 1]])
+        within = (cum - np.repeat(row_start, lengths)) / total
+        prob = count / total
+        order = np.lexsort((sym, -prob, owner))
+        return cls(ptr, keys, sym, prob, nxt, owner + within, order[ptr[:-1]])
+
+
 class VLMM:
     """Variable length Markov model learned as a prediction suffix tree.
 
@@ -173,18 +542,43 @@ class VLMM:
     max_memory : int
         N, the longest memory (context length) considered. ``max_memory=1,
         epsilon=0`` is the first-order Markov model of Figure 4.
-    epsilon : float
+    epsilon : float, "auto" or sequence of float
         ε, the threshold on the weighted Kullback-Leibler divergence of
         equation 5, in nats. 0 keeps every observed context up to N.
+        ``"auto"`` chooses ε from :data:`vlmm.selection.EPSILONS` (decades
+        and half-decades from 1e-6 to 1e-2) by ``cv``-fold cross-validated
+        held-out log-loss of the ``smoothing`` distribution, then fits all the
+        data at that ε; a sequence of thresholds is a grid to choose from in
+        the same way (:mod:`vlmm.selection`). ``epsilon`` itself stays as
+        given (so a refit chooses again, and on the same data chooses the
+        same); the threshold used is ``epsilon_``.
+    smoothing : {"witten-bell", "kneser-ney"}
+        The predictive distribution of :meth:`predict_proba` and
+        :meth:`log_loss` (module docstring). It does not change the PST,
+        the automaton or generation, only prediction and, with
+        ``epsilon="auto"``, the choice of ε.
+    cv : int
+        Number of cross-validation folds when ε is chosen (at least 2).
 
     Attributes (after :meth:`fit`)
     ------------------------------
+    epsilon_ : float
+        The ε the PST was pruned at: ``epsilon``, or the one chosen.
+    selection_ : pandas.DataFrame
+        Only when ε was chosen: one row per candidate ε with ``max_memory``,
+        ``epsilon``, ``bits_per_symbol`` (cross-validated held-out log-loss),
+        ``se`` (its standard error over folds), ``n_contexts`` (PST size when
+        fitted on all the data) and ``chosen``. With ``"auto"`` the smallest
+        thresholds (the costly ones to count) are evaluated only when the loss
+        is still falling at the cheaper ones; the others are NaN (NA).
     n_symbols : int
         |Σ|, the alphabet size; symbols are ``0 .. n_symbols - 1``.
     n_states : int
         |Q|, the number of automaton states (see the module docstring).
     n_contexts : int
-        The number of PST contexts, the empty one included.
+        The number of PST contexts (nodes), the empty one included.
+    n_leaves : int
+        The number of PST leaves.
     states : list of tuple
         The memory of every state, oldest symbol first; ``states[0] == ()``
         is the initial state.
@@ -200,16 +594,30 @@ class VLMM:
     [0.0, 0.5, 0.5]
     >>> m.generate(6, mode="ml", start=(0,)).tolist()
     [1, 0, 1, 0, 1, 0]
+
+    Choosing ε by cross-validation:
+
+    >>> x = np.random.default_rng(0).integers(3, size=2000)
+    >>> auto = VLMM(max_memory=4, epsilon="auto").fit(x)
+    >>> auto.epsilon, auto.epsilon_, auto.n_states
+    ('auto', 0.01, 1)
     """
 
-    def __init__(self, max_memory=5, epsilon=1e-4):
+    def __init__(self, max_memory=5, epsilon=1e-4, smoothing="witten-bell", cv=5):
         self.max_memory = check_int(max_memory, "max_memory", minimum=0)
-        self.epsilon = check_float(epsilon, "epsilon", minimum=0.0, allow_inf=True)
+        self.epsilon = check_epsilon(epsilon)
+        if not isinstance(smoothing, str) or smoothing not in SMOOTHINGS:
+            raise ValueError(f"smoothing must be one of {', '.join(map(repr, SMOOTHINGS))}, "
+                             f"got {smoothing!r}")
+        self.smoothing = smoothing
+        self.cv = check_cv(cv)
         self._fitted = False
 
     def __repr__(self):
+        eps = f"{self.epsilon:g}" if isinstance(self.epsilon, float) else repr(self.epsilon)
+        extra = "" if self.smoothing == SMOOTHINGS[0] else f", smoothing={self.smoothing!r}"
         fitted = f", n_states={self.n_states}" if self._fitted else ""
-        return f"VLMM(max_memory={self.max_memory}, epsilon={self.epsilon:g}{fitted})"
+        return f"VLMM(max_memory={self.max_memory}, epsilon={eps}{extra}{fitted})"
 
     # ------------------------------------------------------------------ fitting
     def fit(self, sequences, n_symbols=None):
@@ -226,166 +634,88 @@ class VLMM:
         -------
         self
         """
-        seqs = check_sequences(sequences, "sequences")
-        top = max(int(s.max()) for s in seqs) + 1
-        if n_symbols is None:
-            n_symbols = top
-        n_symbols = check_int(n_symbols, "n_symbols", minimum=1)
-        if n_symbols < top:
-            raise ValueError(f"n_symbols={n_symbols} but sequences hold symbol {top - 1}")
-        self.n_symbols = n_symbols
-        pst = _count_prefix_tree(seqs, n_symbols, self.max_memory, self.epsilon)
-        self._build(pst)
-        x = np.concatenate(seqs)
-        first = np.repeat(np.cumsum([0] + [s.size for s in seqs[:-1]]), [s.size for s in seqs])
-        after = self._recognise(x, first)
-        before = np.where(np.arange(x.size) == first, 0, np.roll(after, 1))
-        self._set_start_counts(np.bincount(before, minlength=self.n_states))
+        seqs, n_symbols = _check_training(sequences, n_symbols)
+        if isinstance(self.epsilon, float):
+            raw = _count_prefix_tree(seqs, n_symbols, self.max_memory, self.epsilon)
+            self.__dict__.pop("selection_", None)
+            self.epsilon_ = self.epsilon
+        else:
+            raw, self.selection_ = self._select(seqs, n_symbols, [self.max_memory])
+            self.epsilon_ = float(self.selection_.loc[self.selection_["chosen"], "epsilon"].item())
+        self._set_tree(raw, n_symbols)
         return self
 
-    def _build(self, pst):
-        """Automaton and smoothing tables from the PST arrays of ``_count_prefix_tree``."""
-        K = self.n_symbols
-        p_parent, p_sym, p_depth = pst["parent"], pst["sym"], pst["depth"]
-        p_ptr, p_pair_sym, p_pair_count = pst["ptr"], pst["pair_sym"], pst["pair_count"]
-        n_pst = p_parent.size
-        p_count = np.add.reduceat(p_pair_count, p_ptr[:-1])
-        p_distinct = np.diff(p_ptr)
+    def _select(self, seqs, n_symbols, max_memories):
+        """Cross-validate the grid and prune the final model from the same counting pass."""
+        table, levels = cross_validate(seqs, n_symbols, max_memories, _grid(self.epsilon), self.cv,
+                                       self.smoothing, stages=self.epsilon == "auto")
+        row = table[table["chosen"]].iloc[0]
+        raw = _assemble(levels, _prune(levels, float(row["epsilon"]), int(row["max_memory"])), n_symbols)
+        return raw, table
 
-        # States: every substring of a PST context. The PST is suffix-closed, so
-        # those are the prefixes of PST contexts, and the length-n prefix of
-        # a·p (a the oldest symbol, p the parent) is a·(length n-1 prefix of p):
-        # one integer key, id(prefix of p) * K + a, per context and length.
-        depth_max = int(p_depth.max())
-        pre = np.zeros(n_pst, dtype=np.int64)  # id of each context's length-n prefix
-        last = np.full(n_pst, -1, dtype=np.int64)  # newest symbol of that prefix
-        pst_state = np.zeros(n_pst, dtype=np.int64)
-        keys_by_depth, parent_by_depth, sym_by_depth = [], [], []
-        prefix_of, last_of = [np.array([-1])], [np.array([-1])]
-        n_states = 1
-        for n in range(1, depth_max + 1):
-            w = np.flatnonzero(p_depth >= n)
-            keys = pre[p_parent[w]] * K + p_sym[w]
-            uniq, inverse = np.unique(keys, return_inverse=True)
-            last_w = p_sym[w] if n == 1 else last[p_parent[w]]
-            rep = np.zeros(uniq.size, dtype=np.int64)
-            rep[inverse[::-1]] = w[::-1]  # one context having each state as prefix
-            prefix_of.append(pre[rep] if n > 1 else np.zeros(uniq.size, dtype=np.int64))
-            new_pre = np.zeros(n_pst, dtype=np.int64)
-            new_pre[w] = n_states + inverse
-            new_last = np.full(n_pst, -1, dtype=np.int64)
-            new_last[w] = last_w
-            last_of.append(new_last[rep])
-            pre, last = new_pre, new_last
-            at_n = w[p_depth[w] == n]
-            pst_state[at_n] = pre[at_n]
-            keys_by_depth.append(uniq)
-            parent_by_depth.append(uniq // K)
-            sym_by_depth.append(uniq % K)
-            n_states += uniq.size
-        self._child_keys = np.concatenate(keys_by_depth) if keys_by_depth else np.zeros(0, np.int64)
-        self._st_parent = np.concatenate([[-1]] + parent_by_depth)
-        self._st_sym = np.concatenate([[-1]] + sym_by_depth)
-        self._st_depth = np.concatenate([[0]] + [np.full(k.size, n + 1)
-                                                 for n, k in enumerate(keys_by_depth)])
-        prefix = np.concatenate(prefix_of)
-        last = np.concatenate(last_of)
-        self.n_states = n_states
-        self.n_contexts = n_pst
+    @classmethod
+    def select(cls, sequences, max_memory=(2, 4, 8, 12, 20), epsilon="auto", smoothing="witten-bell",
+               cv=5, n_symbols=None):
+        """Choose N and ε together by cross-validation and fit all the data there.
 
-        # Each state's PST context: itself if it is one, else its parent's.
-        is_pst = np.zeros(n_states, dtype=bool)
-        is_pst[pst_state] = True
-        st_ctx = np.zeros(n_states, dtype=np.int64)  # index into the PST
-        st_ctx[pst_state] = np.arange(n_pst)
-        st_first = np.searchsorted(self._st_depth, np.arange(depth_max + 2))
-        for n in range(1, depth_max + 1):
-            block = np.arange(st_first[n], st_first[n + 1])
-            plain = block[~is_pst[block]]
-            st_ctx[plain] = st_ctx[self._st_parent[plain]]
-        self._pst_state, self._st_ctx = pst_state, st_ctx
-        self._p_parent, self._p_ptr = p_parent, p_ptr
-        self._p_pair_sym, self._p_pair_count = p_pair_sym, p_pair_count
-        self._p_count, self._p_distinct = p_count, p_distinct
-        self._p_pair_keys = np.repeat(np.arange(n_pst), p_distinct) * K + p_pair_sym
+        Parameters
+        ----------
+        sequences : array_like of int, or list of them
+            As for :meth:`fit`.
+        max_memory : int or sequence of int
+            The memory lengths N to try.
+        epsilon : "auto" or sequence of float
+            The thresholds to try (``"auto"``: :data:`vlmm.selection.EPSILONS`).
+        smoothing, cv :
+            As for the constructor.
+        n_symbols : int, optional
+            As for :meth:`fit`.
 
-        # ΔH of equation 5 for every PST context against its parent (root: NaN).
-        self._p_delta_h = np.full(n_pst, np.nan)
-        if n_pst > 1:
-            pair_ctx = np.repeat(np.arange(n_pst), p_distinct)
-            ok = pair_ctx > 0
-            pj = np.searchsorted(self._p_pair_keys, p_parent[pair_ctx[ok]] * K + p_pair_sym[ok])
-            dh = _delta_h(pair_ctx[ok], p_pair_count[ok], p_count,
-                          p_pair_count[pj], p_count[p_parent[pair_ctx[ok]]], p_count[0], n_pst)
-            self._p_delta_h[1:] = dh[1:]
+        Returns
+        -------
+        VLMM
+            Fitted, with ``max_memory`` the chosen N, ``epsilon`` the grid as
+            given (refitting it chooses ε again at that N, which gives the same
+            model on the same data), ``epsilon_`` the chosen ε and
+            ``selection_`` one row per (N, ε).
+        """
+        memories = [max_memory] if np.ndim(max_memory) == 0 else list(max_memory)
+        if not memories:
+            raise ValueError("max_memory is an empty grid: give at least one memory length")
+        memories = sorted({check_int(N, "max_memory", minimum=0) for N in memories})
+        if isinstance(check_epsilon(epsilon), float):
+            raise ValueError(f"epsilon must be 'auto' or a list of thresholds to choose from, "
+                             f"got {epsilon!r}")
+        seqs, n_symbols = _check_training(sequences, n_symbols)
+        model = cls(memories[-1], epsilon, smoothing, cv)
+        raw, table = model._select(seqs, n_symbols, memories)
+        chosen = table[table["chosen"]].iloc[0]
+        model.max_memory = int(chosen["max_memory"])
+        model.epsilon_ = float(chosen["epsilon"])
+        model.selection_ = table
+        model._set_tree(raw, n_symbols)
+        return model
 
-        # Transitions: for each state, the symbols its context has seen.
-        ctx = st_ctx
-        lengths = p_distinct[ctx]
-        src, tr_state = _segment_ranges(p_ptr[ctx], lengths)
-        tr_sym = p_pair_sym[src]
-        tr_prob = p_pair_count[src] / p_count[ctx[tr_state]]
-        self._tr_ptr = np.concatenate([[0], np.cumsum(lengths)])
-        self._tr_keys = tr_state * K + tr_sym
-        self._tr_sym, self._tr_prob = tr_sym, tr_prob
-        # τ(q, a): the state q·a if it exists, else τ(q without its oldest symbol, a).
-        app_keys = prefix[1:] * K + last[1:]
-        app_order = np.argsort(app_keys)
-        app_keys, app_state = app_keys[app_order], app_order + 1
-        tr_next = np.zeros(tr_sym.size, dtype=np.int64)
-        for n in range(0, depth_max + 1):
-            lo, hi = self._tr_ptr[st_first[n]], self._tr_ptr[st_first[n + 1]]
-            keys = self._tr_keys[lo:hi]
-            k = np.minimum(np.searchsorted(app_keys, keys), max(app_keys.size - 1, 0))
-            hit = app_keys[k] == keys if app_keys.size else np.zeros(keys.size, bool)
-            nxt = np.where(hit, app_state[k] if app_keys.size else 0, 0)
-            if n > 0:
-                miss = np.flatnonzero(~hit)
-                back = self._st_parent[tr_state[lo:hi][miss]] * K + tr_sym[lo:hi][miss]
-                nxt[miss] = tr_next[np.searchsorted(self._tr_keys[:lo], back)]
-            tr_next[lo:hi] = nxt
-        self._tr_next = tr_next
-        # Sampling table: q + cumulative probability within q's segment, from
-        # integer cumulative counts so each segment ends at exactly q + 1.
-        tr_count = p_pair_count[src]
-        cum = np.cumsum(tr_count)
-        seg_start = np.concatenate([[0], cum[self._tr_ptr[1:-1] - 1]])
-        within = (cum - np.repeat(seg_start, lengths)) / p_count[ctx[tr_state]]
-        self._tr_cum = tr_state + within
-        # Most likely transition of each state (ties: the smallest symbol).
-        order = np.lexsort((tr_sym, -tr_prob, tr_state))
-        self._tr_ml = order[self._tr_ptr[:-1]]
+    def _set_tree(self, raw, n_symbols):
+        """Build the automaton from PST counts (``_count_prefix_tree``'s arrays)."""
+        self.n_symbols = n_symbols
+        self._tree = _Tree.from_counts(raw, n_symbols)
+        self._states = _States.from_tree(self._tree, n_symbols)
+        self._tr = _Transitions.from_states(self._tree, self._states, n_symbols)
+        self.n_states = self._states.size
+        self.n_contexts = self._tree.parent.size
+        self.n_leaves = int(self._tree.leaves.size)
+        start = np.zeros(self.n_states, dtype=np.int64)
+        start[self._states.of_context] = self._tree.occupancy()
+        self._start_cum = np.cumsum(start)
+        self.start_probs = start / start.sum()
         self._states_cache = None
         self._fitted = True
 
-    def _set_start_counts(self, start_counts):
-        self._start_counts = start_counts
-        self.start_probs = start_counts / start_counts.sum()
-
-    def _walk(self, x, pos, floor):
-        """Longest suffix in Q of ``x[floor .. pos]`` for every position, vectorised.
-
-        Returns the state index for each entry of ``pos``; ``floor`` (per
-        position) is the first index the memory may reach back to.
-        """
-        K, keys = self.n_symbols, self._child_keys
-        cur = np.zeros(pos.size, dtype=np.int64)
-        active = np.flatnonzero(pos >= floor)
-        for j in range(self.max_memory):
-            if active.size == 0 or keys.size == 0:
-                break
-            key = cur[active] * K + x[pos[active] - j]
-            k = np.minimum(np.searchsorted(keys, key), keys.size - 1)
-            hit = keys[k] == key
-            active, k = active[hit], k[hit]
-            cur[active] = k + 1
-            active = active[pos[active] - j - 1 >= floor[active]]
-        return cur
-
-    # --------------------------------------------------------------- inspection
+    # --------------------------------------------------------------- checks
     def _check_fitted(self):
         if not self._fitted:
-            raise RuntimeError(_NO_FIT)
+            raise NotFittedError(_NO_FIT)
 
     def _check_state(self, i, name="i"):
         i = check_int(i, name)
@@ -399,17 +729,19 @@ class VLMM:
             raise ValueError(f"{name}={a} is outside the alphabet 0 .. {self.n_symbols - 1}")
         return a
 
+    # --------------------------------------------------------------- inspection
     @property
     def states(self):
         """Memory of every state, oldest symbol first; ``states[0]`` is ``()``."""
         self._check_fitted()
         if self._states_cache is None:
+            st = self._states
             rows = [np.zeros((1, 0), dtype=np.int64)]
-            first = np.searchsorted(self._st_depth, np.arange(self._st_depth[-1] + 2))
-            for n in range(1, self._st_depth[-1] + 1):
+            first = st.first
+            for n in range(1, st.depth[-1] + 1):
                 block = slice(first[n], first[n + 1])
-                up = rows[n - 1][self._st_parent[block] - first[n - 1]]
-                rows.append(np.column_stack([self._st_sym[block], up]))
+                up = rows[n - 1][st.parent[block] - first[n - 1]]
+                rows.append(np.column_stack([st.sym[block], up]))
             self._states_cache = [tuple(r) for rows_n in rows for r in rows_n.tolist()]
         return self._states_cache
 
@@ -419,15 +751,16 @@ class VLMM:
         mem = check_symbols(list(memory), "memory", self.n_symbols)
         if mem.size > self.max_memory:
             raise ValueError(f"memory of length {mem.size} is longer than max_memory={self.max_memory}")
-        found = self._walk(mem, np.array([mem.size - 1]), np.array([0]))[0] if mem.size else 0
-        if self._st_depth[found] != mem.size:
+        found = (self._states.walk(mem, np.array([mem.size - 1]), np.array([0]), self.max_memory,
+                                   self.n_symbols)[0] if mem.size else 0)
+        if self._states.depth[found] != mem.size:
             raise ValueError(f"memory {tuple(mem.tolist())} is not a state of this model")
         return int(found)
 
     def memory_lengths(self):
         """len(q) for every state q: the data of the histograms of Figures 3 and 8."""
         self._check_fitted()
-        return self._st_depth.copy()
+        return self._states.depth.copy()
 
     def context_table(self):
         """The PST as a table: memory, count v(w), next-symbol counts, ΔH, significance.
@@ -437,45 +770,25 @@ class VLMM:
         pandas.DataFrame
             One row per PST context (``memory`` oldest symbol first), with
             ``count`` v(w), ``next_counts`` {a: v(wa)}, ``delta_h`` (equation 5,
-            NaN for the empty context) and ``significant`` (ΔH >= ε; a context
-            that is not significant is in the tree because an extension is).
+            NaN for the empty context), ``significant`` (ΔH >= ε; a context
+            that is not significant is in the tree because an extension is)
+            and ``leaf`` (no longer context extends it).
         """
         import pandas as pd
         self._check_fitted()
-        states = self.states
+        states, tree = self.states, self._tree
+        leaf = np.zeros(self.n_contexts, dtype=bool)
+        leaf[tree.leaves] = True
         rows = []
         for c in range(self.n_contexts):
-            lo, hi = self._p_ptr[c], self._p_ptr[c + 1]
+            lo, hi = tree.ptr[c], tree.ptr[c + 1]
+            memory = states[self._states.of_context[c]]
             rows.append(dict(
-                memory=states[self._pst_state[c]], depth=len(states[self._pst_state[c]]),
-                count=int(self._p_count[c]),
-                next_counts={int(a): int(v) for a, v in zip(self._p_pair_sym[lo:hi],
-                                                           self._p_pair_count[lo:hi])},
-                delta_h=float(self._p_delta_h[c]),
-                significant=bool(c == 0 or self._p_delta_h[c] >= self.epsilon)))
+                memory=memory, depth=len(memory), count=int(tree.count[c]),
+                next_counts={int(a): int(v) for a, v in zip(tree.pair_sym[lo:hi], tree.pair_count[lo:hi])},
+                delta_h=float(tree.delta_h[c]),
+                significant=bool(c == 0 or tree.delta_h[c] >= self.epsilon_), leaf=bool(leaf[c])))
         return pd.DataFrame(rows)
-
-    def transition(self, i, a):
-        """τ(q_i, a): the index of the state reached from state ``i`` on symbol ``a``.
-
-        Where γ(q_i, a) = 0 (an unseen event) this is the paper's back-off: the
-        initial state, then ``a`` (Section 3.2.2).
-        """
-        self._check_fitted()
-        i, a = self._check_state(i), self._check_symbol(a)
-        return int(self._step(np.array([i]), np.array([a]))[0])
-
-    def _step(self, states, symbols):
-        """τ for arrays of states and symbols, with back-off for unseen events."""
-        keys = states * self.n_symbols + symbols
-        k = np.minimum(np.searchsorted(self._tr_keys, keys), self._tr_keys.size - 1)
-        hit = self._tr_keys[k] == keys
-        out = self._tr_next[k]
-        if not hit.all():
-            root_keys = symbols[~hit]
-            kr = np.minimum(np.searchsorted(self._tr_keys, root_keys), self._tr_keys.size - 1)
-            out[~hit] = np.where(self._tr_keys[kr] == root_keys, self._tr_next[kr], 0)
-        return out
 
     def emission_probs(self, i):
         """γ(q_i, ·), the maximum-likelihood next-symbol distribution (equation 6).
@@ -487,148 +800,103 @@ class VLMM:
         """
         self._check_fitted()
         i = self._check_state(i)
-        lo, hi = self._tr_ptr[i], self._tr_ptr[i + 1]
+        lo, hi = self._tr.ptr[i], self._tr.ptr[i + 1]
         out = np.zeros(self.n_symbols)
-        out[self._tr_sym[lo:hi]] = self._tr_prob[lo:hi]
+        out[self._tr.sym[lo:hi]] = self._tr.prob[lo:hi]
         return out
 
-    # --------------------------------------------------------------- prediction
-    def _pst_context(self, x, floor=None):
-        """PST context predicting each x[t] from x[floor .. t-1] (no back-off)."""
-        pos = np.arange(x.size) - 1
-        floor = np.zeros(x.size, dtype=np.int64) if floor is None else floor
-        return self._st_ctx[self._walk(x, pos, floor)]
+    # ------------------------------------------------------ the batch interface
+    def transition(self, i, a):
+        """τ(q_i, a): the index of the state reached from state ``i`` on symbol ``a``.
 
-    def _smoothed(self, ctx, symbols):
-        """Interpolated Witten-Bell P(symbol | context) for arrays (module docstring)."""
-        p = np.zeros(ctx.size)
-        weight = np.ones(ctx.size)
-        cur = ctx.copy()
-        active = np.arange(ctx.size)
-        K = self.n_symbols
-        while active.size:
-            c = cur[active]
-            keys = c * K + symbols[active]
-            k = np.minimum(np.searchsorted(self._p_pair_keys, keys), self._p_pair_keys.size - 1)
-            cnt = np.where(self._p_pair_keys[k] == keys, self._p_pair_count[k], 0)
-            v, u = self._p_count[c], self._p_distinct[c]
-            p[active] += weight[active] * cnt / (v + u)
-            weight[active] *= u / (v + u)
-            cur[active] = self._p_parent[c]
-            active = active[c > 0]
-        return p + weight / K
+        Where γ(q_i, a) = 0 (an unseen event) this is the paper's back-off: the
+        initial state, then ``a`` (Section 3.2.2).
+        """
+        self._check_fitted()
+        i, a = self._check_state(i), self._check_symbol(a)
+        return int(self._tau(np.array([i]), np.array([a]))[0])
 
-    def predict_proba(self, history):
-        """Smoothed predictive distribution of the next symbol after ``history``.
+    def step(self, states, symbols):
+        """τ for arrays of states and symbols, with the paper's back-off on unseen events.
 
         Parameters
         ----------
-        history : array_like of int, shape (t,)
-            The symbols seen so far (may be empty).
+        states, symbols : array_like of int, broadcastable to one shape
 
         Returns
         -------
-        ndarray, shape (n_symbols,)
-            Strictly positive and summing to one (interpolated Witten-Bell).
+        ndarray of int
+            The state reached from each state on each symbol.
         """
         self._check_fitted()
-        h = check_symbols(history, "history", self.n_symbols)
-        x = np.concatenate([h, [0]])
-        ctx = self._pst_context(x)[-1]
-        K = self.n_symbols
-        return self._smoothed(np.full(K, ctx), np.arange(K))
+        states = check_index_array(states, "states", self.n_states)
+        symbols = check_index_array(symbols, "symbols", self.n_symbols)
+        states, symbols = np.broadcast_arrays(states, symbols)
+        return self._tau(states.ravel(), symbols.ravel()).reshape(states.shape)
 
-    def log_loss(self, sequence):
-        """Mean -log2 of :meth:`predict_proba` over a sequence, in bits per symbol.
+    def _tau(self, states, symbols):
+        tr = self._tr
+        k, hit = _lookup(tr.keys, states * self.n_symbols + symbols)
+        out = tr.next[k]
+        if not hit.all():
+            kr, hit_root = _lookup(tr.keys, symbols[~hit])
+            out[~hit] = np.where(hit_root, tr.next[kr], 0)
+        return out
 
-        ``sequence`` may also be a list of sequences; each is predicted from its
-        own start and the mean is over all their symbols.
-        """
+    def sample_start(self, n, rng=None, mode="stochastic"):
+        """``n`` start states drawn from π (``mode="ml"``: the most probable, n times)."""
         self._check_fitted()
-        seqs = check_sequences(sequence, "sequence", self.n_symbols)
-        total = sum(float(-np.log2(self._smoothed(self._pst_context(s), s)).sum()) for s in seqs)
-        return total / sum(s.size for s in seqs)
+        n = check_int(n, "n", minimum=0)
+        mode = check_mode(mode)
+        if mode == "ml":
+            return np.full(n, int(np.argmax(self.start_probs)))
+        rng = check_rng(rng)
+        return np.searchsorted(self._start_cum, rng.random(n) * self._start_cum[-1], side="right")
 
-    def recognise(self, sequence):
-        """State after each symbol, in the paper's recognition mode (Section 3.2.2).
+    def sample(self, n_steps, rng=None, start_states=None, n_chains=None, mode="stochastic"):
+        """Advance many chains through the automaton in lockstep (Section 3.2.1).
 
-        Starting in the initial state, every symbol makes the transition τ;
-        a symbol the current state emits with probability zero is an unseen
-        event: the model returns to the initial state, losing its memory, and
-        takes the symbol from there.
+        Parameters
+        ----------
+        n_steps : int
+            Symbols per chain.
+        rng : numpy.random.Generator, int or None
+        start_states : array_like of int, optional
+            One start state per chain; by default ``n_chains`` states from
+            :meth:`sample_start`.
+        n_chains : int, optional
+            Number of chains when ``start_states`` is not given (default 1).
+        mode : {"stochastic", "ml"}
+            Sample each transition from γ, or take the most likely one
+            (ties: the smallest symbol).
 
         Returns
         -------
-        ndarray of int, shape (len(sequence),)
+        symbols, states : ndarray of int, shape (n_chains, n_steps)
+            The symbols emitted and the state after each.
         """
         self._check_fitted()
-        x = check_symbols(sequence, "sequence", self.n_symbols)
-        return self._recognise(x)
-
-    def _gamma_positive(self, states, symbols):
-        keys = states * self.n_symbols + symbols
-        k = np.minimum(np.searchsorted(self._tr_keys, keys), self._tr_keys.size - 1)
-        return self._tr_keys[k] == keys
-
-    def _truncate(self, states, length):
-        """The suffix of each state's memory with at most ``length`` symbols."""
-        states = states.copy()
-        for _ in range(self.max_memory):
-            long = self._st_depth[states] > length
-            if not long.any():
-                break
-            states[long] = self._st_parent[states[long]]
-        return states
-
-    def _recognise(self, x, seq_start=None):
-        # Without back-off, the state after x[t] is the longest suffix of x[:t+1]
-        # in Q. A shorter memory has seen at least the symbols a longer one has,
-        # so unseen events can only occur where they occur without back-off; only
-        # those few candidates are checked in order, the rest is vectorised.
-        # ``seq_start`` (per position) lets several sequences go through at once.
-        T = x.size
-        if T == 0:
-            return np.zeros(0, dtype=np.int64)
-        t_all = np.arange(T)
-        seq_start = np.zeros(T, dtype=np.int64) if seq_start is None else seq_start
-        free = self._walk(x, t_all, seq_start)
-        before = np.where(t_all == seq_start, 0, np.roll(free, 1))
-        candidates = np.flatnonzero(~self._gamma_positive(before, x))
-        reset = seq_start.copy()  # the position each memory reaches back to
-        last = 0
-        for t in candidates:
-            last = max(last, int(seq_start[t]))
-            state = 0 if t == last else int(self._truncate(free[t - 1:t], t - last)[0])
-            if not self._gamma_positive(np.array([state]), x[t:t + 1])[0]:
-                last = t
-                reset[t] = t
-        start = np.maximum.accumulate(reset)
-        return self._truncate(free, t_all - start + 1)
-
-    # --------------------------------------------------------------- generation
-    def _start_states(self, start, n_chains, rng, mode):
-        if start is None:
-            if mode == "ml":
-                return np.full(n_chains, int(np.argmax(self.start_probs)))
-            cum = np.cumsum(self._start_counts)
-            return np.searchsorted(cum, rng.random(n_chains) * cum[-1], side="right")
-        if isinstance(start, (tuple, list)):
-            return np.full(n_chains, self.state_index(start))
-        return np.full(n_chains, self._check_state(start, "start"))
-
-    def _run(self, states, n_steps, rng, mode):
-        """Advance many chains in lockstep: symbols (n_chains, n_steps) and states after."""
-        symbols = np.empty((states.size, n_steps), dtype=np.int64)
-        visited = np.empty((states.size, n_steps), dtype=np.int64)
-        cur = states.astype(np.int64).copy()
+        n_steps = check_int(n_steps, "n_steps", minimum=0)
+        mode = check_mode(mode)
+        rng = check_rng(rng)
+        if start_states is None:
+            n_chains = 1 if n_chains is None else check_int(n_chains, "n_chains", minimum=0)
+            cur = self.sample_start(n_chains, rng, mode)
+        else:
+            cur = check_index_array(start_states, "start_states", self.n_states).ravel()
+            if n_chains is not None and check_int(n_chains, "n_chains") != cur.size:
+                raise ValueError(f"n_chains={n_chains} but {cur.size} start states were given")
+        tr = self._tr
+        symbols = np.empty((cur.size, n_steps), dtype=np.int64)
+        visited = np.empty((cur.size, n_steps), dtype=np.int64)
         for t in range(n_steps):
             if mode == "ml":
-                k = self._tr_ml[cur]
+                k = tr.ml[cur]
             else:
-                k = np.searchsorted(self._tr_cum, cur + rng.random(cur.size), side="right")
-                k = np.minimum(k, self._tr_ptr[cur + 1] - 1)  # q + u may round up to q + 1
-            symbols[:, t] = self._tr_sym[k]
-            cur = self._tr_next[k]
+                k = np.searchsorted(tr.cum, cur + rng.random(cur.size), side="right")
+                k = np.minimum(k, tr.ptr[cur + 1] - 1)  # q + u may round up to q + 1
+            symbols[:, t] = tr.sym[k]
+            cur = tr.next[k]
             visited[:, t] = cur
         return symbols, visited
 
@@ -659,33 +927,159 @@ class VLMM:
         """
         self._check_fitted()
         n = check_int(n, "n", minimum=0)
-        if mode not in ("stochastic", "ml"):
-            raise ValueError(f"mode must be 'stochastic' or 'ml', got {mode!r}")
+        mode = check_mode(mode)
         rng = check_rng(rng)
-        s0 = self._start_states(start, 1, rng, mode)
-        symbols, states = self._run(s0, n, rng, mode)
+        if start is None:
+            s0 = self.sample_start(1, rng, mode)
+        elif isinstance(start, (tuple, list)):
+            s0 = [self.state_index(start)]
+        else:
+            s0 = [self._check_state(start, "start")]
+        symbols, states = self.sample(n, rng, start_states=s0, mode=mode)
         return (symbols[0], states[0]) if return_states else symbols[0]
+
+    # ------------------------------------------------------------- recognition
+    def recognise(self, sequence):
+        """State after each symbol, in the paper's recognition mode (Section 3.2.2).
+
+        Starting in the initial state, every symbol makes the transition τ;
+        a symbol the current state emits with probability zero is an unseen
+        event: the model returns to the initial state, losing its memory, and
+        takes the symbol from there.
+
+        Returns
+        -------
+        ndarray of int, shape (len(sequence),)
+        """
+        self._check_fitted()
+        x = check_symbols(sequence, "sequence", self.n_symbols)
+        # Without back-off, the state after x[t] is the longest suffix of x[:t+1]
+        # in Q. A shorter memory has seen at least the symbols a longer one has,
+        # so unseen events can only occur where they occur without back-off; only
+        # those few candidates are checked in order, the rest is vectorised.
+        T = x.size
+        if T == 0:
+            return np.zeros(0, dtype=np.int64)
+        st, N = self._states, self.max_memory
+        t_all = np.arange(T)
+        free = st.walk(x, t_all, np.zeros(T, dtype=np.int64), N, self.n_symbols)
+        before = np.concatenate([[0], free[:-1]])
+        candidates = np.flatnonzero(~self._gamma_positive(before, x))
+        reset = np.zeros(T, dtype=np.int64)  # the position each memory reaches back to
+        last = 0
+        for t in candidates:
+            state = 0 if t == last else int(st.truncate(free[t - 1:t], t - last, N)[0])
+            if not self._gamma_positive(np.array([state]), x[t:t + 1])[0]:
+                last = t
+                reset[t] = t
+        start = np.maximum.accumulate(reset)
+        return st.truncate(free, t_all - start + 1, N)
+
+    def _gamma_positive(self, states, symbols):
+        return _lookup(self._tr.keys, states * self.n_symbols + symbols)[1]
+
+    # --------------------------------------------------------------- prediction
+    def _smoothed(self, ctx, symbols):
+        """Smoothed P(symbol | context) for arrays, walking each suffix chain (module docstring).
+
+        Each step adds weight · (discounted count) / total and passes
+        weight · (back-off mass) / total down to the context's parent; below
+        the root is the uniform distribution.
+        """
+        tree = self._tree
+        if self.smoothing == "kneser-ney":
+            (top_count, top_total, top_mass), (low_count, low_total, low_mass) = tree.kneser_ney()
+        else:
+            top_count = low_count = tree.pair_count
+            top_total = low_total = tree.count + tree.distinct
+            top_mass = low_mass = tree.distinct
+        p = np.zeros(ctx.size)
+        weight = np.ones(ctx.size)
+        cur = ctx.copy()
+        active = np.arange(ctx.size)
+        count, total, mass = top_count, top_total, top_mass   # the matching context: raw counts
+        while active.size:
+            c = cur[active]
+            k, hit = _lookup(tree.pair_keys, c * self.n_symbols + symbols[active])
+            cnt = np.where(hit, count[k], 0)
+            p[active] += weight[active] * cnt / total[c]
+            weight[active] *= mass[c] / total[c]
+            cur[active] = tree.parent[c]
+            active = active[c > 0]
+            count, total, mass = low_count, low_total, low_mass
+        return p + weight / self.n_symbols
+
+    def _contexts(self, x):
+        """The PST context predicting each x[t] from x[:t] (no back-off)."""
+        pos = np.arange(x.size) - 1
+        state = self._states.walk(x, pos, np.zeros(x.size, dtype=np.int64), self.max_memory,
+                                  self.n_symbols)
+        return self._states.context[state]
+
+    def predict_proba(self, history):
+        """Smoothed predictive distribution of the next symbol after ``history``.
+
+        Parameters
+        ----------
+        history : array_like of int, shape (t,)
+            The symbols seen so far (may be empty).
+
+        Returns
+        -------
+        ndarray, shape (n_symbols,)
+            Strictly positive and summing to one (``smoothing``: interpolated
+            Witten-Bell or Kneser-Ney).
+        """
+        self._check_fitted()
+        h = check_symbols(history, "history", self.n_symbols)
+        ctx = self._contexts(np.concatenate([h, [0]]))[-1]
+        K = self.n_symbols
+        return self._smoothed(np.full(K, ctx), np.arange(K))
+
+    def log_loss(self, sequence):
+        """Mean -log2 of :meth:`predict_proba` over a sequence, in bits per symbol.
+
+        ``sequence`` may also be a list of sequences; each is predicted from its
+        own start and the mean is over all their symbols.
+        """
+        self._check_fitted()
+        seqs = check_sequences(sequence, "sequence", self.n_symbols)
+        total = sum(float(-np.log2(self._smoothed(self._contexts(s), s)).sum()) for s in seqs)
+        return total / sum(s.size for s in seqs)
 
     # ----------------------------------------------------------- serialisation
     def to_dict(self):
-        """The fitted model as plain JSON-ready data (counts only; all else is derived)."""
+        """The fitted model as plain JSON-ready data (counts only; all else is derived).
+
+        Each context is ``[memory, next symbols, counts]``, with the
+        continuation counts as a fourth list for Kneser-Ney. ``epsilon`` is
+        the threshold the PST was pruned at (``epsilon_``); a model whose ε
+        was chosen also stores its setting (``"auto"`` or the grid), ``cv``
+        and the ``selection`` table.
+        """
         self._check_fitted()
-        states = self.states
+        states, tree = self.states, self._tree
+        kn = self.smoothing == "kneser-ney"
         contexts = []
         for c in range(self.n_contexts):
-            lo, hi = self._p_ptr[c], self._p_ptr[c + 1]
-            contexts.append([list(states[self._pst_state[c]]),
-                             self._p_pair_sym[lo:hi].tolist(), self._p_pair_count[lo:hi].tolist()])
-        nz = np.flatnonzero(self._start_counts)
-        return {"format": FORMAT, "version": VERSION, "max_memory": self.max_memory,
-                "epsilon": self.epsilon, "n_symbols": self.n_symbols, "contexts": contexts,
-                "start_counts": [[list(states[i]), int(self._start_counts[i])] for i in nz]}
+            lo, hi = tree.ptr[c], tree.ptr[c + 1]
+            item = [list(states[self._states.of_context[c]]),
+                    tree.pair_sym[lo:hi].tolist(), tree.pair_count[lo:hi].tolist()]
+            contexts.append(item + [tree.pair_cont[lo:hi].tolist()] if kn else item)
+        epsilon = self.epsilon_ if np.isfinite(self.epsilon_) else repr(self.epsilon_)
+        out = {"format": FORMAT, "version": VERSION, "max_memory": self.max_memory,
+               "epsilon": epsilon, "smoothing": self.smoothing, "n_symbols": self.n_symbols,
+               "contexts": contexts}
+        if not isinstance(self.epsilon, float):
+            out["selected_from"] = self.epsilon if self.epsilon == "auto" else list(self.epsilon)
+            out["cv"] = self.cv
+            table = self.selection_.astype(object).where(self.selection_.notna(), None)
+            out["selection"] = table.to_dict(orient="records")   # NaN and NA (not evaluated): null
+        return out
 
     def save(self, path):
         """Write the model as versioned JSON (atomically)."""
-        data = self.to_dict()
-        data["epsilon"] = repr(self.epsilon) if not np.isfinite(self.epsilon) else self.epsilon
-        _io.write_text(path, json.dumps(data, separators=(",", ":")) + "\n")
+        _io.write_text(path, json.dumps(self.to_dict(), separators=(",", ":")) + "\n")
 
     @classmethod
     def load(cls, path):
@@ -704,72 +1098,100 @@ class VLMM:
             return ValueError(f"{source} is not a valid VLMM model: {why}")
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise bad(f"'format' must be {FORMAT!r}")
-        if data.get("version") != VERSION:
-            raise bad(f"unsupported version {data.get('version')!r} (this library reads {VERSION})")
+        if data.get("version") not in (2, VERSION):
+            raise bad(f"unsupported version {data.get('version')!r} (this library reads 2 and "
+                      f"{VERSION}; refit the model)")
         try:
             eps = data["epsilon"]
-            model = cls(data["max_memory"], float(eps) if isinstance(eps, str) else eps)
+            eps = check_float(float(eps) if isinstance(eps, str) else eps, "epsilon", minimum=0.0,
+                              allow_inf=True)
+            model = cls(data["max_memory"], data.get("selected_from", eps),
+                        data.get("smoothing", SMOOTHINGS[0]), data.get("cv", 5))
             K = check_int(data["n_symbols"], "n_symbols", minimum=1)
-            contexts, start_counts = data["contexts"], data["start_counts"]
-            if not isinstance(contexts, list) or not contexts:
-                raise ValueError("'contexts' must be a non-empty list")
-            by_depth = {}
-            for item in contexts:
-                memory, syms, counts = item
-                mem = tuple(check_symbols(memory, "context memory", K).tolist())
-                if len(mem) > model.max_memory:
-                    raise ValueError(f"context {mem} is longer than max_memory")
-                by_depth.setdefault(len(mem), []).append((mem, syms, counts))
-            if [m for m, _, _ in by_depth.get(0, [])] != [()]:
-                raise ValueError("the empty context must appear exactly once")
-            index = {}
-            parent, sym, depth, pair_sym, pair_count, lengths = [], [], [], [], [], []
-            for n in sorted(by_depth):
-                level = []
-                for mem, syms, counts in by_depth[n]:
-                    if mem in index or any(mem == m for m, *_ in level):
-                        raise ValueError(f"context {mem} appears twice")
-                    if n and mem[1:] not in index:
-                        raise ValueError(f"context {mem} has no parent {mem[1:]}")
-                    level.append((mem, index[mem[1:]] if n else -1, syms, counts))
-                for mem, par, syms, counts in sorted(level, key=lambda r: (r[1], r[0][:1])):
-                    s = check_symbols(syms, "next symbols", K)
-                    c = np.asarray(counts)
-                    if (c.dtype.kind not in "iu" or c.shape != s.shape or s.size == 0
-                            or (c <= 0).any()):
-                        raise ValueError(f"context {mem} needs positive integer counts, "
-                                         "one per next symbol")
-                    if np.any(np.diff(s) <= 0):
-                        raise ValueError(f"context {mem} must list its next symbols in "
-                                         "increasing order")
-                    if n:
-                        seen = dict(zip(pair_sym[par].tolist(), pair_count[par].tolist()))
-                        if any(seen.get(a, 0) < v for a, v in zip(s.tolist(), c.tolist())):
-                            raise ValueError(f"context {mem} is followed by a symbol more often "
-                                             "than its parent is")
-                    index[mem] = len(index)
-                    parent.append(par)
-                    sym.append(mem[0] if mem else -1)
-                    depth.append(n)
-                    pair_sym.append(s)
-                    pair_count.append(c.astype(np.int64))
-                    lengths.append(s.size)
-            if sorted(by_depth) != list(range(len(by_depth))):
-                raise ValueError("context depths must run 0, 1, 2, ... without gaps")
+            raw = _pst_from_contexts(data["contexts"], K, model.max_memory, model.smoothing == "kneser-ney")
+            if "selected_from" in data:
+                import pandas as pd
+                table = pd.DataFrame(data["selection"])
+                if list(table.columns) != SELECTION_COLUMNS or table["chosen"].sum() != 1:
+                    raise ValueError(f"'selection' must be a table with columns {SELECTION_COLUMNS} "
+                                     "and one chosen row")
+                table = table.astype({"max_memory": int, "epsilon": float, "bits_per_symbol": float,
+                                      "se": float, "n_contexts": "Int64", "chosen": bool})
+                model.selection_ = table
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise bad(str(exc)) from None
-        model.n_symbols = K
-        pst = dict(parent=np.array(parent), sym=np.array(sym), depth=np.array(depth),
-                   ptr=np.concatenate([[0], np.cumsum(lengths)]),
-                   pair_sym=np.concatenate(pair_sym), pair_count=np.concatenate(pair_count))
-        model._build(pst)
-        counts = np.zeros(model.n_states, dtype=np.int64)
-        try:
-            for memory, count in start_counts:
-                counts[model.state_index(memory)] += check_int(count, "start count", minimum=1)
-        except (TypeError, ValueError) as exc:
-            raise bad(f"start_counts: {exc}") from None
-        if counts.sum() == 0:
-            raise bad("start_counts is empty")
-        model._set_start_counts(counts)
+        model.epsilon_ = eps
+        model._set_tree(raw, K)
         return model
+
+
+def _pst_from_contexts(contexts, K, max_memory, continuation=False):
+    """PST arrays (as ``_count_prefix_tree`` returns) from a saved context list, checked.
+
+    With ``continuation`` each item carries the continuation counts as a fourth list.
+    """
+    if not isinstance(contexts, list) or not contexts:
+        raise ValueError("'contexts' must be a non-empty list")
+    by_depth = {}
+    for item in contexts:
+        if continuation:
+            memory, syms, counts, cont = item
+        else:
+            (memory, syms, counts), cont = item, [0] * len(item[1])
+        mem = tuple(check_symbols(memory, "context memory", K).tolist())
+        if len(mem) > max_memory:
+            raise ValueError(f"context {mem} is longer than max_memory")
+        cc = np.asarray(cont)
+        if cc.dtype.kind not in "iu" or cc.shape != (len(syms),) or (cc < 0).any():
+            raise ValueError(f"context {mem} needs non-negative integer continuation counts, "
+                             "one per next symbol")
+        by_depth.setdefault(len(mem), []).append((mem, syms, (counts, cc)))
+    if [m for m, _, _ in by_depth.get(0, [])] != [()]:
+        raise ValueError("the empty context must appear exactly once")
+    if sorted(by_depth) != list(range(len(by_depth))):
+        raise ValueError("context depths must run 0, 1, 2, ... without gaps")
+    index = {}
+    parent, sym, depth, pair_sym, pair_count, pair_cont, lengths = [], [], [], [], [], [], []
+    for n in sorted(by_depth):
+        level = []
+        for mem, syms, counts in by_depth[n]:
+            if mem in index or any(mem == m for m, *_ in level):
+                raise ValueError(f"context {mem} appears twice")
+            if n and mem[1:] not in index:
+                raise ValueError(f"context {mem} has no parent {mem[1:]}")
+            level.append((mem, index[mem[1:]] if n else -1, syms, counts))
+        for mem, par, syms, (counts, cc) in sorted(level, key=lambda r: (r[1], r[0][:1])):
+            s = check_symbols(syms, "next symbols", K)
+            c = np.asarray(counts)
+            if c.dtype.kind not in "iu" or c.shape != s.shape or s.size == 0 or (c <= 0).any():
+                raise ValueError(f"context {mem} needs positive integer counts, one per next symbol")
+            if np.any(np.diff(s) <= 0):
+                raise ValueError(f"context {mem} must list its next symbols in increasing order")
+            if n:
+                seen = dict(zip(pair_sym[par].tolist(), pair_count[par].tolist()))
+                if any(seen.get(a, 0) < v for a, v in zip(s.tolist(), c.tolist())):
+                    raise ValueError(f"context {mem} is followed by a symbol more often than its "
+                                     "parent is")
+            index[mem] = len(index)
+            parent.append(par)
+            sym.append(mem[0] if mem else -1)
+            depth.append(n)
+            pair_sym.append(s)
+            pair_count.append(c.astype(np.int64))
+            pair_cont.append(cc.astype(np.int64))
+            lengths.append(s.size)
+    raw = dict(parent=np.array(parent), sym=np.array(sym), depth=np.array(depth),
+               ptr=np.concatenate([[0], np.cumsum(lengths)]),
+               pair_sym=np.concatenate(pair_sym), pair_count=np.concatenate(pair_count),
+               pair_cont=np.concatenate(pair_cont))
+    # The counts of a context's extensions can never exceed its own.
+    tree = _Tree.from_counts(raw, K)
+    if (tree.occupancy() < 0).any():
+        raise ValueError("a context is counted less often than its extensions together")
+    if continuation:
+        inner = np.zeros(tree.parent.size, dtype=bool)
+        inner[tree.parent[1:]] = True
+        total = np.add.reduceat(tree.pair_cont, tree.ptr[:-1])
+        if (total[inner] == 0).any():
+            raise ValueError("a context with extensions needs positive continuation counts")
+    return raw
