@@ -1,3 +1,4 @@
+import hashlib
 import os
 
 import numpy as np
@@ -11,8 +12,8 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 @pytest.fixture
 def seed(request):
-    """A seed derived from the test name, printed so a failure can be replayed."""
-    value = int.from_bytes(request.node.name.encode()[:8].ljust(8, b"\0"), "little") % (2**32)
+    """A seed derived from the whole test id (parameters included), printed so a failure can be replayed."""
+    value = int.from_bytes(hashlib.sha256(request.node.nodeid.encode()).digest()[:4], "little")
     print(f"seed = {value}")
     return value
 

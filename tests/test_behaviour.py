@@ -1,12 +1,14 @@
 """The prototype-level behaviour model: equations 2, 3, 8, 9 (Sections 2 and 3.2)."""
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.interpolate import CubicHermiteSpline
 
-from vlmm import VLMM, Prototypes, augment, collapse_repeats, predictor_error, synthesise
+from vlmm import VLMM, Prototypes, PrototypeVLMM, augment, collapse_repeats, datasets, experiments, predictor_error
 from vlmm.configuration import derivative, online_derivative, split
-from vlmm.interpolation import MAX_INTERVAL, hermite, intervals
-from vlmm.prediction import _hermite_steps, online_states
+from vlmm.interpolation import MAX_INTERVAL, MIN_INTERVAL, hermite, intervals
+from vlmm.prediction import Continuations, chain_errors, online_tokens, predicted_frames
 
 
 # ------------------------------------------------------------- equation 2
@@ -66,6 +68,35 @@ def test_collapse_repeats():
         collapse_repeats([])
 
 
+@given(st.lists(st.integers(0, 4), min_size=1, max_size=60))
+def test_collapse_repeats_properties(idx):
+    tokens, frames = collapse_repeats(idx)
+    assert np.all(tokens[1:] != tokens[:-1])                   # no repeat survives
+    assert frames[0] == 0 and np.all(np.diff(frames) > 0)
+    runs = np.diff(np.append(frames, len(idx)))
+    assert np.repeat(tokens, runs).tolist() == list(idx)      # expanding the runs gives the input back
+
+
+@given(st.integers(1, 12), st.integers(1, 40), st.integers(0, 2**31))
+def test_assign_is_the_nearest_prototype(k, n, seed):
+    rng = np.random.default_rng(seed)
+    protos = Prototypes.from_vectors(rng.normal(size=(k, 6)), lam=1.0)
+    F = rng.normal(size=(n, 6))
+    d = ((F[:, None, :] - protos.vectors[None]) ** 2).sum(axis=2)
+    got = protos.assign(F)
+    # The nearest, up to exact ties.
+    np.testing.assert_allclose(d[np.arange(n), got], d.min(axis=1), rtol=1e-12, atol=1e-15)
+
+
+def test_prototypes_to_dict_round_trip(rng):
+    p = Prototypes(4, lam=3.0, window=5, rng=rng).fit(rng.normal(size=(60, 6)))
+    q = Prototypes.from_dict(p.to_dict())
+    np.testing.assert_array_equal(q.vectors, p.vectors)
+    assert (q.lam, q.window) == (3.0, 5)
+    with pytest.raises(ValueError, match="vlmm-prototypes"):
+        Prototypes.from_dict({"format": "other"})
+
+
 # ------------------------------------------------------------- equation 8
 def test_equation_8_on_hand_made_prototypes():
     C = np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 4.0 + 2.0]])
@@ -74,6 +105,22 @@ def test_equation_8_on_hand_made_prototypes():
     np.testing.assert_allclose(intervals(C, V), [10 / 3, 2.0])
     # Zero speed on both sides: the time is unbounded, so it is capped.
     assert intervals(C[:2], np.zeros((2, 2)))[0] == MAX_INTERVAL
+
+
+@given(st.lists(st.floats(-1, 1), min_size=4, max_size=4), st.lists(st.floats(-1, 1), min_size=4, max_size=4),
+       st.floats(1e-3, 2.0), st.floats(0.1, 10.0))
+def test_equation_8_properties(c0, c1, s0, scale):
+    C = np.array([c0[:2], c1[:2]])
+    V = np.array([c0[2:], c1[2:]]) * s0
+    d = intervals(C, V)[0]
+    assert MIN_INTERVAL <= d <= MAX_INTERVAL
+    assert d == pytest.approx(intervals(C[::-1], V[::-1])[0])            # the same both ways
+    speeds = np.linalg.norm(V[0]) + np.linalg.norm(V[1])
+    raw = 2 * np.linalg.norm(C[1] - C[0]) / speeds if speeds > 0 else np.inf
+    if MIN_INTERVAL < raw < MAX_INTERVAL:
+        assert d == pytest.approx(raw, rel=1e-12)
+        # Constant acceleration: moving s times faster takes s times less time.
+        assert intervals(C, V * scale)[0] == pytest.approx(np.clip(raw / scale, MIN_INTERVAL, MAX_INTERVAL))
 
 
 def test_hermite_passes_through_the_knots_with_their_tangents(rng):
@@ -85,31 +132,47 @@ def test_hermite_passes_through_the_knots_with_their_tangents(rng):
     np.testing.assert_allclose(frames, spline(np.arange(len(frames))), atol=1e-12)
 
 
-def test_batched_hermite_equals_scipy(rng):
+def test_compiled_hermite_equals_scipy(rng):
     Cp, Vp = rng.random((6, 3)), rng.normal(scale=0.05, size=(6, 3))
     C, Cdot = rng.random((40, 3)), rng.normal(scale=0.05, size=(40, 3))
-    tokens = np.array([[2, 5, 1, 0, 3, 4, 2, 1]])
-    frame = np.array([7])
-    knots_C = np.vstack([C[7], Cp[tokens[0]]])
-    knots_V = np.vstack([Cdot[7], Vp[tokens[0]]])
-    times = np.concatenate([[0.0], np.cumsum(intervals(knots_C, knots_V))])[None]
-    want = CubicHermiteSpline(times[0], knots_C, knots_V)
-    for T, valid, pred in _hermite_steps(C, Cdot, frame, tokens, times, Cp, Vp, 30, np.float64):
-        if valid[0]:
-            np.testing.assert_allclose(pred[0], want(T), atol=1e-10)
+    # Two chains from frames 7 and 30; the second runs out of ground truth, then of knots.
+    tokens = np.array([[2, 5, 1, 0, 3, 4, 2, 1], [4, 4, 0, 1, 1, 1, 1, 1]])
+    frame = np.array([7, 30])
+    times = []
+    for c in range(2):
+        knots_C = np.vstack([C[frame[c]], Cp[tokens[c]]])
+        knots_V = np.vstack([Cdot[frame[c]], Vp[tokens[c]]])
+        times.append(np.concatenate([[0.0], np.cumsum(intervals(knots_C, knots_V))]))
+    times = np.array(times)
+    times[1, 4:] = times[1, 3]  # padding after the fourth knot: no time
+    cont = Continuations(frame, Cdot, tokens, times)
+    pred = predicted_frames(C, cont, Cp, Vp, 30)
+    err = chain_errors(C, cont, Cp, Vp, 30)
+    for c in range(2):
+        S = 8 if c == 0 else 3
+        want = CubicHermiteSpline(times[c, :S + 1], np.vstack([C[frame[c]], Cp[tokens[c, :S]]]),
+                                  np.vstack([Cdot[frame[c]], Vp[tokens[c, :S]]]))
+        for T in range(1, 31):
+            if T <= times[c, S]:
+                np.testing.assert_allclose(pred[c, T - 1], want(T), atol=1e-6)   # float32 inside
+                if frame[c] + T < 40:
+                    assert err[c, T - 1] == pytest.approx(np.linalg.norm(want(T) - C[frame[c] + T]), abs=1e-6)
+                else:
+                    assert np.isnan(err[c, T - 1])
+            else:
+                assert np.isnan(pred[c, T - 1]).all() and np.isnan(err[c, T - 1])
 
 
 # ------------------------------------------------------------- equation 9
 def _single_prototype_model(point, lam=10.0):
-    protos = Prototypes(1, lam=lam).fit(np.hstack([point[None], np.zeros((1, point.size))]))
-    model = VLMM(max_memory=2, epsilon=0.0).fit([0, 0, 0])
-    return protos, model
+    protos = Prototypes.from_vectors(np.hstack([point[None], np.zeros((1, point.size))]), lam=lam)
+    return PrototypeVLMM(prototypes=protos, vlmm=VLMM(max_memory=2, epsilon=0.0).fit([0, 0, 0]))
 
 
 def test_predictor_error_is_zero_on_a_constant_sequence():
     c0 = np.array([0.2, 0.7, 0.5])
-    protos, model = _single_prototype_model(c0)
-    err = predictor_error(model, protos, np.tile(c0, (50, 1)), horizon=20, n_samples=5, rng=0)
+    model = _single_prototype_model(c0)
+    err = predictor_error(model, np.tile(c0, (50, 1)), horizon=20, n_samples=5, rng=0)
     np.testing.assert_allclose(err.mean, 0.0, atol=1e-6)
     np.testing.assert_allclose(err.mad, 0.0, atol=1e-6)
     assert (err.count > 0).all()
@@ -122,55 +185,77 @@ def test_predictor_error_on_a_known_shift():
     # divides by zero speed), then stays: the error is |s| (3u² - 2u³) with
     # u = T / MAX_INTERVAL, and exactly the shift |s| from then on.
     c0, s = np.array([0.2, 0.7, 0.5]), np.array([0.03, -0.04, 0.0])
-    protos, model = _single_prototype_model(c0)
-    err = predictor_error(model, protos, np.tile(c0 + s, (200, 1)), horizon=70, n_samples=3, rng=0)
+    model = _single_prototype_model(c0)
+    err = predictor_error(model, np.tile(c0 + s, (200, 1)), horizon=70, n_samples=3, rng=0)
     u = np.minimum(err.T / MAX_INTERVAL, 1.0)
     np.testing.assert_allclose(err.mean, np.linalg.norm(s) * (3 * u ** 2 - 2 * u ** 3), atol=1e-6)
     np.testing.assert_allclose(err.mean[err.T >= MAX_INTERVAL], 0.05, atol=1e-6)
+    # predict() continues past the end of the data, along the same curve.
+    fut = model.predict(np.tile(c0 + s, (10, 1)), horizon=70, n_samples=2, rng=0)
+    np.testing.assert_allclose(np.linalg.norm(fut - c0 - s, axis=2), np.tile(err.mean, (2, 1)), atol=1e-6)
 
 
-def test_issue_pipeline_with_lam_given_at_prediction(rng):
-    # The API as the issue writes it: prototypes made without λ, λ given to predictor_error.
+def test_built_from_parts_is_the_low_level_pipeline(rng):
+    # augment -> Prototypes -> collapse_repeats -> VLMM by hand, then wrapped: ready without fit.
     C = np.cumsum(rng.normal(scale=0.01, size=(120, 4)), axis=0) + 0.5
-    F = augment(C, lam=10)
-    protos = Prototypes(n_prototypes=6, rng=rng).fit([F])
-    tokens, frames = collapse_repeats(protos.assign(F))
-    model = VLMM(max_memory=3, epsilon=1e-4).fit(tokens, n_symbols=6)
-    err = predictor_error(model, protos, C, lam=10, horizon=10, n_samples=4, rng=rng)
-    assert np.isfinite(err.mean).all() and protos.lam is None
+    protos = Prototypes(n_prototypes=6, lam=10, rng=rng).fit([augment(C, lam=10)])
+    tokens, _ = collapse_repeats(protos.assign(protos.augment(C)))
+    token_model = VLMM(max_memory=3, epsilon=1e-4).fit(tokens, n_symbols=6)
+    model = PrototypeVLMM(prototypes=protos, vlmm=token_model)
+    assert model.vlmm_ is token_model and (model.max_memory, model.epsilon) == (3, 1e-4)
+    err = predictor_error(model, C, horizon=10, n_samples=4, rng=rng)
+    assert np.isfinite(err.mean).all()
+    # The same as fitting the model on the data with these prototypes.
+    fitted = PrototypeVLMM(prototypes=protos, max_memory=3, epsilon=1e-4).fit(C)
+    assert fitted.vlmm_.to_dict() == token_model.to_dict()
+    with pytest.raises(ValueError, match="needs no fit"):
+        model.fit(C)
+    with pytest.raises(ValueError, match="prototypes"):
+        PrototypeVLMM(vlmm=token_model)
+    with pytest.raises(ValueError, match="lam=3"):
+        PrototypeVLMM(prototypes=protos, lam=3)
+    with pytest.raises(ValueError, match="λ"):
+        PrototypeVLMM(prototypes=Prototypes(6, rng=rng).fit([augment(C, lam=10)]))
 
 
-def test_prediction_never_sees_the_future(rng):
-    from vlmm import datasets, experiments
+@pytest.fixture(scope="module")
+def silhouette_model():
     ds = datasets.load("silhouette", regenerate=False)
     protos = experiments.prototypes_for(ds, n_prototypes=20)
-    model = VLMM(5, 1e-4).fit(experiments.token_sequences(protos, ds.train), n_symbols=20)
+    return ds, PrototypeVLMM(prototypes=protos, max_memory=5, epsilon=1e-4).fit(ds.train)
+
+
+def test_prediction_never_sees_the_future(silhouette_model):
+    ds, model = silhouette_model
     C = ds.test[0].C[:240]
-    state, Cdot, valid = online_states(model, protos, C)
+    state = model.online_states(online_tokens(model.prototypes_, C))
+    full = model.continuations(C, horizon=5, n_samples=1, mode="ml")
     for t in (10, 57, 131, 239):
-        s_t, c_t, v_t = online_states(model, protos, C[:t + 1])
-        assert s_t[t] == state[t] and v_t[t] == valid[t]
-        np.testing.assert_allclose(c_t[t], Cdot[t], atol=1e-12)
+        part = online_tokens(model.prototypes_, C[:t + 1])
+        assert model.online_states(part)[t] == state[t]
+        row = np.flatnonzero(full.frame == t)[0]
+        np.testing.assert_allclose(part.Cdot[t], full.Cdot[t], atol=1e-12)
+        # What is predicted at t is the same whether or not the future was there.
+        np.testing.assert_allclose(model.extrapolate(C[:t + 1], 5),
+                                   model.predict(C[:t + 1], 5, n_samples=1, mode="ml")[0])
+        assert full.tokens[row, 0] == model.continuations(C[:t + 1], 5, 1, mode="ml").tokens[-1, 0]
 
 
-def test_synthesise_frames_and_reproducibility(rng):
-    from vlmm import datasets, experiments
-    ds = datasets.load("silhouette", regenerate=False)
-    protos = experiments.prototypes_for(ds, n_prototypes=20)
-    model = VLMM(5, 1e-4).fit(experiments.token_sequences(protos, ds.train), n_symbols=20)
-    a = synthesise(model, protos, 120, rng=np.random.default_rng(5))
-    b = synthesise(model, protos, 120, rng=np.random.default_rng(5))
+def test_generation_frames_and_reproducibility(silhouette_model):
+    ds, model = silhouette_model
+    a = model.generate(120, rng=np.random.default_rng(5))
+    np.testing.assert_array_equal(a, model.generate(120, rng=np.random.default_rng(5)))
     assert a.shape == (120, 64) and np.isfinite(a).all()
-    np.testing.assert_array_equal(a, b)
-    ml1 = synthesise(model, protos, 80, rng=1, mode="ml")
-    ml2 = synthesise(model, protos, 80, rng=2, mode="ml")
-    np.testing.assert_array_equal(ml1, ml2)
-    # The trajectory starts at the first generated prototype.
-    C, tokens = synthesise(model, protos, 50, rng=3, return_tokens=True)
-    np.testing.assert_allclose(C[0], protos.configuration[tokens[0]])
+    np.testing.assert_array_equal(model.generate(80, rng=1, mode="ml"), model.generate(80, rng=2, mode="ml"))
+    # The trajectory starts at the first generated prototype and passes every knot.
+    C, knots = model.generate(50, rng=3, return_knots=True)
+    P = model.prototypes_
+    np.testing.assert_allclose(C[0], P.configuration[knots.tokens[0]])
+    assert knots.times[0] == 0 and np.all(np.diff(knots.times) > 0) and knots.times[-1] >= 49
+    spline = CubicHermiteSpline(knots.times, P.configuration[knots.tokens], P.velocity[knots.tokens])
+    np.testing.assert_allclose(C, spline(np.arange(50)), atol=1e-12)
 
 
-# ------------------------------------------------------------- bad input
 def test_pipeline_refuses_bad_input(rng):
     C = rng.random((30, 4))
     bad = C.copy()
@@ -186,16 +271,9 @@ def test_pipeline_refuses_bad_input(rng):
         protos.assign(np.zeros((5, 3)))
     with pytest.raises(ValueError, match="NaN"):
         protos.assign(augment(C, 10) * np.where(np.arange(8) == 2, np.nan, 1))
-    model = VLMM(2, 0.0).fit(collapse_repeats(protos.assign(augment(C, 10)))[0], n_symbols=3)
-    with pytest.raises(ValueError, match="dimensions"):
-        predictor_error(model, protos, rng.random((30, 5)), horizon=5)
-    with pytest.raises(ValueError, match="prototypes"):
-        predictor_error(model, None, C, horizon=5)
-    with pytest.raises(ValueError, match="NaN"):
-        predictor_error(model, protos, bad, horizon=5)
-    with pytest.raises(ValueError, match="mode"):
-        predictor_error(model, protos, C, horizon=5, mode="best")
-    with pytest.raises(RuntimeError, match="fit"):
+    with pytest.raises(ValueError, match="fit"):
         Prototypes(3).assign(C)
     with pytest.raises(ValueError, match="frames"):
         Prototypes(50, lam=1.0).fit(C)
+    with pytest.raises(ValueError, match="n_prototypes and lam"):
+        PrototypeVLMM(max_memory=3)

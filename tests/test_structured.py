@@ -3,10 +3,13 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from scipy.spatial.distance import cdist
 
+import toy_behaviour as toy
 from vlmm import StructuredModel, datasets, experiments, predictor_error
 from vlmm.dtw import OpenEndDTW, dtw, pairwise
-from vlmm.structured import key_prototypes, movement_blocks, order_fractions
+from vlmm.evaluation import movement_blocks, order_fractions, templates_per_repetition
+from vlmm.structured import key_prototypes
 
 
 def brute_dtw(cost):
@@ -71,82 +74,201 @@ def test_key_prototypes_on_a_hand_made_speed_profile():
     assert key_prototypes(speed, seqs, key_speed=0.05).tolist() == []
 
 
+# ------------------------------------------------------------- the toy oracle
+@pytest.fixture(scope="module")
+def toy_model():
+    protos, index = toy.prototypes()
+    return StructuredModel(prototypes=protos, max_memory=2, epsilon=1e-4).fit(toy.routine(toy.TRAIN))
+
+
+def test_toy_keys_atomic_behaviours_templates_and_mk(toy_model):
+    m = toy_model
+    # Keys: the three rest poses (prototypes 0, 1, 2), one key each.
+    assert m.key_prototypes_.tolist() == [0, 1, 2]
+    assert [k.tolist() for k in m.keys_] == [[0], [1], [2]]
+    assert m.key_of_[:3].tolist() == [0, 1, 2] and (m.key_of_[3:] == -1).all()
+    # Atomic behaviours: P0→P1 (two variants), P1→P2, P2→P0.
+    assert sorted(m.atomic_behaviours_) == [(0, 1), (1, 2), (2, 0)]
+    ab = m.atomic_behaviours_[(0, 1)]
+    got = {tuple(t.tolist()): p for t, p in zip(ab.templates, ab.probs)}
+    assert got == {tuple(toy.template_tokens("a")): pytest.approx(4 / 6),
+                   tuple(toy.template_tokens("b")): pytest.approx(2 / 6)}
+    assert ab.n_instances == 6
+    for ij, kind in (((1, 2), "12"), ((2, 0), "20")):
+        ab = m.atomic_behaviours_[ij]
+        assert [t.tolist() for t in ab.templates] == [toy.template_tokens(kind).tolist()]
+        assert ab.probs.tolist() == [1.0]
+    # M_k: the keys always come in the order 0 1 2 0 1 2 ...
+    assert [k.tolist() for k in m.key_sequences_] == [[0, 1, 2] * 6 + [0]]
+    for i in range(3):
+        np.testing.assert_array_equal(m.key_model_.emission_probs(m.key_model_.state_index((i,))),
+                                      np.eye(3)[(i + 1) % 3])
+    assert m.n_templates_ == 4
+    table = m.key_table()
+    assert table["prototype"].tolist() == [0, 1, 2] and (table["speed_over_median"] == 0).all()
+    # P0 opens and closes the sequence, where no token is a local minimum (no neighbour).
+    assert table["occurrences"].tolist() == [7, 6, 6]
+    np.testing.assert_allclose(table["local_minimum_share"], [5 / 7, 1, 1])
+
+
+def test_toy_key_sequence(toy_model):
+    assert toy_model.key_sequence(toy.routine("ba")).tolist() == [0, 1, 2, 0, 1, 2, 0]
+    assert toy_model.key_sequence(toy.movement("12")).tolist() == [2]
+
+
+def test_equations_13_and_14_against_the_toy_by_hand(toy_model):
+    m = toy_model
+    # Having seen P0 (memory "0"; the routine needs no longer one), M_k is sure the next key is 1, so by
+    # equation 12 the prior of each P0 → P1 template is its own P(α): 4/6 and 2/6.
+    state = m.key_model_.state_index((0,))
+    order = [tuple(tokens.tolist()) for _, _, tokens in m.templates_from(0)]
+    a, b = order.index(tuple(toy.template_tokens("a"))), order.index(tuple(toy.template_tokens("b")))
+    prior = np.empty(2)
+    prior[[a, b]] = [4 / 6, 2 / 6]
+    # Observed since the last key: the rest pose and the first two points of the straight path.
+    P = m.prototypes_.vectors
+    observed = toy.template_tokens("a")[:3]
+    costs = np.empty(2)
+    for k, kind in ((a, "a"), (b, "b")):
+        tpl = toy.template_tokens(kind)
+        D = brute_dtw(cdist(P[tpl], P[observed]))   # every template prefix against all observations
+        costs[k] = D[:, -1].min()                    # open end (Section 4.4)
+    assert costs[a] == 0 and costs[b] > 0
+    likelihood = 1 - costs / costs.sum()             # equation 14: (1, 0)
+    want = likelihood * prior / (likelihood * prior).sum()
+    post, fallback = m.posterior(state, 0, costs)
+    np.testing.assert_allclose(post, want, rtol=1e-12)
+    np.testing.assert_allclose(post[a], 1.0)
+    assert not fallback
+    # Equal costs: the likelihood is flat and the prior alone decides.
+    post, _ = m.posterior(state, 0, np.array([1.0, 1.0]))
+    np.testing.assert_allclose(post, prior, rtol=1e-12)
+
+
+def test_theta_fallback_and_softmin_likelihood(toy_model):
+    m = toy_model
+    costs = np.array([0.3, 0.9])
+    # From the empty memory M_k's γ(·, 1) is the share of 1 among all keys (6/19), so the
+    # largest unnormalised posterior is (1 - 0.3/1.2)(4/6 or 2/6)(6/19) < θ = 0.5: the
+    # history is dropped and equation 14 alone decides.
+    blind = StructuredModel(**{**m.settings(), "theta": 0.5}, prototypes=m.prototypes_).fit(toy.routine(toy.TRAIN))
+    post, fallback = blind.posterior(0, 0, costs)
+    assert fallback
+    np.testing.assert_allclose(post, (1 - costs / costs.sum()) / (1 - costs / costs.sum()).sum())
+    # Softmin: exp(-(c - min c) / (τ s)), s the median nearest-neighbour distance of the prototypes.
+    P = m.prototypes_.vectors
+    d = cdist(P, P)
+    np.fill_diagonal(d, np.inf)
+    scale = np.median(d.min(axis=1))
+    soft = StructuredModel(**{**m.settings(), "likelihood": "softmin", "temperature": 0.5},
+                           prototypes=m.prototypes_).fit(toy.routine(toy.TRAIN))
+    state = soft.key_model_.state_index((0,))
+    like = np.exp(-(costs - costs.min()) / (0.5 * scale))
+    prior = np.array([p for (_, l, _) in soft.templates_from(0)
+                      for p in [soft.atomic_behaviours_[(0, 1)].probs[l]]])
+    post, fallback = soft.posterior(state, 0, costs)
+    assert not fallback
+    np.testing.assert_allclose(post, like * prior / (like * prior).sum(), rtol=1e-12)
+
+
+def test_toy_extrapolation_follows_the_observed_variant_then_the_routine(toy_model):
+    m = toy_model
+    P = m.prototypes_.configuration
+    for kind, other in (("a", "b"), ("b", "a")):
+        # Observed: a pause at P0, then part of this variant of P0 → P1.
+        history = np.vstack([np.tile(toy.POSES[0], (toy.DWELL, 1)), toy.movement(kind)[:12]])
+        # Long enough that the chains are extended beyond their first round of keys.
+        future = m.extrapolate(history, horizon=700)
+        assert future.shape == (700, 2) and np.isfinite(future).all()
+        # It passes through the rest of this variant's path, and nowhere near the other variant's.
+        first = future[:40]
+        gap = lambda pts: np.linalg.norm(first[:, None] - pts[None], axis=2).min(axis=0)  # noqa: E731
+        assert gap(P[toy.template_tokens(kind)[4:-1]]).max() < 0.01
+        assert gap(P[toy.template_tokens(other)[1:-1]]).min() > 0.05
+        # Then the routine: poses visited in the order P1, P2, P0, P1, ...
+        rest = np.flatnonzero(np.linalg.norm(future[:, None] - P[None, :3], axis=2).min(axis=1) < 1e-3)
+        poses = np.argmin(np.linalg.norm(future[rest][:, None] - P[None, :3], axis=2), axis=1)
+        visits = poses[np.concatenate([[True], poses[1:] != poses[:-1]])]
+        assert visits.tolist()[:8] == [1, 2, 0, 1, 2, 0, 1, 2]
+
+
+def test_toy_generation_follows_mk(toy_model):
+    m = toy_model
+    for seed in range(10):
+        C, knots = m.generate(400, rng=seed, return_knots=True)
+        assert (knots.templates[:, 2] >= 0).all()               # never a direct jump
+        assert np.all(knots.template_frames[1:] > knots.template_frames[:-1])
+        poses = m.key_of_[knots.tokens]
+        poses = poses[poses >= 0]
+        poses = poses[np.concatenate([[True], poses[1:] != poses[:-1]])]
+        assert all((b - a) % 3 == 1 for a, b in zip(poses[:-1], poses[1:]))
+    np.testing.assert_array_equal(m.generate(100, mode="ml", rng=1), m.generate(100, mode="ml", rng=2))
+
+
+# --------------------------------------------------------------- real data
 @pytest.fixture(scope="module")
 def fitted():
     ds = datasets.load("markers", regenerate=False)
-    protos = experiments.prototypes_for(ds)
-    return ds, StructuredModel(max_memory=4).fit(protos, ds.train)
+    return ds, StructuredModel(prototypes=experiments.prototypes_for(ds), max_memory=4).fit(ds.train)
 
 
 def test_templates_and_probabilities(fitted):
     ds, sm = fitted
-    assert sm.n_keys >= 2 and len(sm.atomic_behaviours) >= sm.n_keys
-    for (i, j), ab in sm.atomic_behaviours.items():
+    assert len(sm.keys_) >= 2 and len(sm.atomic_behaviours_) >= len(sm.keys_)
+    for (i, j), ab in sm.atomic_behaviours_.items():
         assert i != j
         assert ab.probs.sum() == pytest.approx(1.0)
+        assert sum(m.size for m in ab.members) == ab.n_instances
         for tpl in ab.templates:
-            assert sm.key_of[tpl[0]] == i and sm.key_of[tpl[-1]] == j
-            assert (sm.key_of[tpl[1:-1]] < 0).all()     # no other key inside
-            assert np.all(tpl[1:] != tpl[:-1])          # repeats removed
+            assert sm.key_of_[tpl[0]] == i and sm.key_of_[tpl[-1]] == j
+            assert (sm.key_of_[tpl[1:-1]] < 0).all()     # no other key inside
+            assert np.all(tpl[1:] != tpl[:-1])           # repeats removed
 
 
 def test_generation_follows_the_high_level_model(fitted):
     ds, sm = fitted
     for seed in range(20):
-        tokens, chosen = sm.generate_tokens(12, rng=seed, return_templates=True)
-        assert (chosen < sm.n_templates).all()         # never a direct jump
-        assert np.all(sm._tpl_to[chosen[:-1]] == sm._tpl_from[chosen[1:]])
-        keys = np.concatenate([[sm._tpl_from[chosen[0]]], sm._tpl_to[chosen]])
-        # M_k reads the key sequence without a single unseen event.
+        C, knots = sm.generate(600, rng=seed, return_knots=True)
+        keys = knots.templates[:, :2].tolist()
+        # Consecutive templates join at a key, and M_k reads the key sequence without an unseen event.
+        assert all(a[1] == b[0] for a, b in zip(keys[:-1], keys[1:]))
+        seq = [keys[0][0]] + [k[1] for k in keys]
         state = 0
-        for a, b in zip(keys[:-1], keys[1:]):
-            state = sm.high_level.transition(state, int(a))
-            assert sm.high_level.emission_probs(state)[b] > 0
-        assert np.all(tokens[1:] != tokens[:-1])
-    ml1 = sm.generate(100, rng=1, mode="ml", start=None)
-    ml2 = sm.generate(100, rng=2, mode="ml", start=None)
-    np.testing.assert_array_equal(ml1, ml2)
-
-
-def test_posterior_equations_13_and_14(fitted):
-    ds, sm = fitted
-    key = int(np.argmax([c.size for c in sm._from_key]))
-    cand = sm._from_key[key]
-    costs = np.linspace(1.0, 2.0, cand.size)
-    state = sm.high_level.state_index((key,))
-    post, fallback = sm.posterior(state, key, costs)
-    like = 1 - costs / costs.sum() if cand.size > 1 else np.ones(1)
-    prior = sm._tpl_prob[cand] * sm.high_level.emission_probs(state)[sm._tpl_to[cand]]
-    if (like * prior).max() >= sm.theta:
-        assert not fallback
-        np.testing.assert_allclose(post, like * prior / (like * prior).sum())
-    # A prior of zero everywhere falls back to the likelihood alone.
-    blind = StructuredModel(theta=2.0)
-    blind.__dict__.update({k: v for k, v in sm.__dict__.items() if k != "theta"})
-    post, fallback = blind.posterior(state, key, costs)
-    assert fallback
-    np.testing.assert_allclose(post, like / like.sum())
+        for a, b in zip(seq[:-1], seq[1:]):
+            state = sm.key_model_.transition(state, int(a))
+            assert sm.key_model_.emission_probs(state)[b] > 0
+        assert np.all(knots.tokens[1:] != knots.tokens[:-1])
 
 
 def test_order_fractions():
     routine = [("A", 4), ("S", 4), ("B", 4), ("S", 4)]
     good = [[("A", 2.0), ("S", 4.0), ("B", 4.1), ("S", 1.0)]]
-    assert order_fractions(good, routine) == (1.0, 1.0, 3, 2)
+    assert order_fractions(good, routine) == dict(grammar=1.0, order=1.0, repetitions=1.0, n_changes=3,
+                                                  n_triples=2, n_complete=2)
     bad = [[("A", 1.0), ("B", 3.0), ("A", 4.0), ("S", 2.0)]]
-    t, r, n, c = order_fractions(bad, routine)
-    assert (t, r, n, c) == (pytest.approx(1 / 3), 0.5, 3, 2)
+    got = order_fractions(bad, routine)
+    assert (got["grammar"], got["repetitions"], got["n_changes"], got["n_complete"]) == (1 / 3, 0.5, 3, 2)
+    assert got["n_triples"] == 0 and np.isnan(got["order"])       # no two blocks the routine continues
+    # Every change follows the routine, but after A and S should come B, not more A: the order fails.
+    loop = [[("A", 1.0), ("S", 1.0), ("A", 1.0), ("S", 1.0), ("B", 1.0), ("S", 1.0), ("B", 1.0)]]
+    got = order_fractions(loop, [("A", 1), ("S", 1), ("B", 1), ("S", 1), ("A", 1)])
+    # Judged: A S A (no), A S B (yes), S B S (yes), B S B (no); S A S is not (the routine never continues S A).
+    assert got["grammar"] == 1.0 and got["n_triples"] == 4 and got["order"] == 0.5
 
 
 def test_structured_prediction_runs_and_refuses_bad_input(fitted):
     ds, sm = fitted
     C = ds.test[0].C[:200]
-    err = predictor_error(sm, None, C, horizon=30, n_samples=4, rng=0)
+    err = predictor_error(sm, C, horizon=30, n_samples=4, rng=0)
     assert np.isfinite(err.mean).all() and (err.count > 0).all()
-    blocks = movement_blocks(sm, *sm.generate(300, rng=1, return_templates=True), ds.train)
+    per_rep = templates_per_repetition(sm, ds.train)
+    blocks = movement_blocks(*sm.generate(300, rng=1, return_knots=True), ds.train, per_rep)
     assert all(lab in ("E1", "E2", "E3", "S") for lab, _ in blocks)
     with pytest.raises(ValueError, match="dimensions"):
-        predictor_error(sm, None, C[:, :20], horizon=5)
+        predictor_error(sm, C[:, :20], horizon=5)
     with pytest.raises(ValueError, match="likelihood"):
-        StructuredModel(likelihood="best")
-    with pytest.raises(RuntimeError, match="fit"):
-        StructuredModel().generate(10)
+        StructuredModel(n_prototypes=5, lam=1, likelihood="best")
+    with pytest.raises(ValueError, match="current_template"):
+        StructuredModel(n_prototypes=5, lam=1, current_template="best")
+    with pytest.raises(ValueError, match="costs"):
+        sm.posterior(0, 0, [1.0] * 99)

@@ -12,18 +12,9 @@ fitted over ``window`` frames. ``window=None`` gives the central difference.
 import numpy as np
 from scipy.signal import savgol_coeffs, savgol_filter
 
-from ._checks import check_array, check_float, check_int
+from ._checks import check_array, check_float, check_window
 
 POLYORDER = 2
-
-
-def _check_window(window):
-    if window is None:
-        return None
-    window = check_int(window, "window", minimum=3)
-    if window % 2 == 0:
-        raise ValueError(f"window must be odd, got {window}")
-    return window
 
 
 def derivative(C, window=None):
@@ -43,7 +34,7 @@ def derivative(C, window=None):
         In configuration units per frame.
     """
     C = check_array(C, "C", ndim=2)
-    window = _check_window(window)
+    window = check_window(window)
     if C.shape[0] < 2:
         raise ValueError(f"C needs at least 2 frames to take a derivative, got {C.shape[0]}")
     if window is None:
@@ -70,7 +61,7 @@ def online_derivative(C, window):
         a full window are NaN.
     """
     C = check_array(C, "C", ndim=2)
-    window = _check_window(window)
+    window = check_window(window)
     if window is None:
         coeffs, width = np.array([[-0.5, 0.0, 0.5], [0.0, -1.0, 1.0]]), 3
     else:

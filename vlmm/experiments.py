@@ -37,19 +37,51 @@ SETTINGS = {
 }
 
 
-def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=None):
-    """Prototypes of a data set's training sequences, seeded by its setting."""
+def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=None, seed=None, n_init=5):
+    """Prototypes of a data set's training sequences, seeded by its setting (or ``seed``)."""
     s = SETTINGS[dataset.name] if setting is None else setting
     protos = Prototypes(s.n_prototypes if n_prototypes is None else n_prototypes,
                         lam=s.lam if lam is None else lam,
                         window=s.window if window is None else window,
-                        rng=np.random.default_rng(s.seed))
+                        rng=np.random.default_rng(s.seed if seed is None else seed), n_init=n_init)
     return protos.fit([protos.augment(seq.C) for seq in dataset.train])
 
 
 def token_sequences(protos, sequences):
     """Prototype sequences with repeats removed (equation 3), one per sequence."""
     return [collapse_repeats(protos.assign(protos.augment(seq.C)))[0] for seq in sequences]
+
+
+def choose_window(dataset, windows, setting=None, limit=0.03):
+    """The derivative window by our rule, on training data only: the smallest with under 3% flicker.
+
+    Returns a table of (window, training tokens, flicker) and the chosen
+    window. Prototypes are made with one k-means restart per window (the
+    rule compares windows, so each gets the same cheap treatment).
+    """
+    import pandas as pd
+    s = SETTINGS[dataset.name] if setting is None else setting
+    rows = []
+    for w in windows:
+        protos = Prototypes(s.n_prototypes, lam=s.lam, window=w, rng=np.random.default_rng(s.seed), n_init=1)
+        protos.fit([protos.augment(seq.C) for seq in dataset.train])
+        tokens = token_sequences(protos, dataset.train)
+        rows.append(dict(window=w, tokens=sum(map(len, tokens)), flicker=flicker(tokens)))
+    table = pd.DataFrame(rows)
+    ok = [r.window for r in table.itertuples() if r.window is not None and r.flicker < limit]
+    return table, min(ok) if ok else None
+
+
+def derivative_share(protos, sequences):
+    """The share of the augmented space's variance that is λĊ (equation 2), over training frames.
+
+    Equal λ does not mean equal weight: how much the derivative counts in the
+    Euclidean distance depends on the units of C and the frame rate.
+    """
+    F = np.vstack([protos.augment(seq.C) for seq in sequences])
+    var = F.var(axis=0)
+    d = F.shape[1] // 2
+    return float(var[d:].sum() / var.sum())
 
 
 def flicker(tokens):

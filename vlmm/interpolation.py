@@ -9,11 +9,12 @@ time between them is (equation 8)
 in frames (Ċ is per frame), and a cubic Hermite curve with end points C_r,
 C_{r+1} and tangents Ċ_r, Ċ_{r+1} (scaled by δ_r on the unit interval) joins
 them. Sampling it at whole frames gives a trajectory at the data frame rate.
+Behaviour models (:mod:`vlmm.behaviour`) generate and predict through these.
 """
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from ._checks import check_array, check_int, check_rng
+from ._checks import check_array
 
 # Bounds on δ (frames): two prototypes never take less than a tenth of a frame
 # or more than MAX_INTERVAL frames apart, whatever their speeds (equation 8
@@ -75,49 +76,3 @@ def hermite(C, Cdot, times=None):
     if times is None:
         times = np.arange(0, int(np.floor(knot_times[-1])) + 1)
     return spline(times), knot_times
-
-
-def synthesise(model, prototypes, n_frames, rng=None, mode="stochastic", start=None,
-               return_tokens=False):
-    """Entirely synthetic behaviour from a prototype VLMM (Section 3.2.1).
-
-    The automaton is traversed (sampling, or taking the most likely
-    transition), emitting prototypes; equation 8 times them and cubic Hermite
-    interpolation joins them; the result is sampled at the data frame rate.
-
-    Parameters
-    ----------
-    model : VLMM
-        Trained on prototype sequences of ``prototypes``.
-    prototypes : Prototypes
-    n_frames : int
-    rng : numpy.random.Generator, int or None
-    mode : {"stochastic", "ml"}
-    start : see :meth:`VLMM.generate`
-
-    Returns
-    -------
-    C : ndarray, shape (n_frames, d)
-    tokens : ndarray of int
-        The generated prototype sequence (with ``return_tokens=True``).
-    """
-    n_frames = check_int(n_frames, "n_frames", minimum=1)
-    rng = check_rng(rng)
-    if model.n_symbols > prototypes.n_prototypes:
-        raise ValueError(f"the model has {model.n_symbols} symbols but there are only "
-                         f"{prototypes.n_prototypes} prototypes")
-    Cp, Vp = prototypes.configuration, prototypes.velocity
-    # Enough tokens for n_frames at the shortest typical interval, extended if needed.
-    n_tokens = max(8, n_frames)
-    tokens, states = model.generate(n_tokens, rng=rng, mode=mode, start=start, return_states=True)
-    while True:
-        knots = np.concatenate([[0.0], np.cumsum(intervals(Cp[tokens], Vp[tokens]))])
-        if knots[-1] >= n_frames - 1:
-            break
-        more, states_more = model.generate(n_tokens, rng=rng, mode=mode, start=int(states[-1]),
-                                           return_states=True)
-        tokens, states = np.concatenate([tokens, more]), np.concatenate([states, states_more])
-    last = int(np.searchsorted(knots, n_frames - 1)) + 1
-    tokens = tokens[:last + 1]
-    C, _ = hermite(Cp[tokens], Vp[tokens], times=np.arange(n_frames))
-    return (C, tokens) if return_tokens else C

@@ -4,65 +4,20 @@ Each F_t is replaced by its nearest prototype, and repeats are collapsed
 (equation 3), so behaviour becomes a sequence of prototype indices.
 
 The paper derives prototypes "using robust vector quantisation" (Johnson and
-Hogg 1996, a competitive-learning network). We use k-means with k-means++
-seeding, several restarts keeping the lowest distortion, and no empty
-prototypes (an emptied prototype is moved to the frame worst represented):
-the standard, well-understood form of the same objective, deterministic given
-the Generator. Each restart gets 10 Lloyd iterations; the one with the lowest
-distortion is then iterated until no frame changes prototype.
+Hogg 1996, a competitive-learning network). We use scikit-learn's k-means
+(greedy k-means++ seeding, Lloyd iterations, empty clusters relocated, the
+best of ``n_init`` restarts): the standard, well-understood form of the same
+objective, deterministic given the seed. On our data it reached a lower
+distortion than the hand-written k-means it replaced, in half the time.
 """
 import numpy as np
-from scipy import sparse
 from scipy.spatial import cKDTree
-from scipy.spatial.distance import cdist
 
-from ._checks import check_array, check_float, check_int, check_rng
-from .configuration import _check_window, augment, split
+from ._checks import NotFittedError, check_array, check_float, check_int, check_rng, check_window
+from .configuration import augment, split
 
-
-RESTART_ITER = 10  # Lloyd iterations per restart before the best one is refined
-
-
-def _kmeans_pp(X, k, rng):
-    """k-means++ seeding (Arthur and Vassilvitskii 2007)."""
-    centres = np.empty((k, X.shape[1]))
-    centres[0] = X[rng.integers(X.shape[0])]
-    d2 = np.sum((X - centres[0]) ** 2, axis=1)
-    for j in range(1, k):
-        total = d2.sum()
-        i = int(rng.choice(X.shape[0], p=d2 / total)) if total > 0 else int(rng.integers(X.shape[0]))
-        centres[j] = X[i]
-        d2 = np.minimum(d2, np.sum((X - centres[j]) ** 2, axis=1))
-    return centres
-
-
-def _nearest(X, centres):
-    """Distance to, and index of, the nearest centre (brute force: in 60-130
-    dimensions a KD-tree is slower than one matrix product)."""
-    d2 = cdist(X, centres, "sqeuclidean")
-    idx = np.argmin(d2, axis=1)
-    return np.sqrt(d2[np.arange(X.shape[0]), idx]), idx
-
-
-def _lloyd(X, centres, max_iter):
-    """Lloyd iterations until no frame changes prototype."""
-    k, n = centres.shape[0], X.shape[0]
-    idx = None
-    for _ in range(max_iter):
-        dist, new_idx = _nearest(X, centres)
-        counts = np.bincount(new_idx, minlength=k)
-        for j in np.flatnonzero(counts == 0):
-            # An empty prototype moves to the frame worst represented now.
-            far = int(np.argmax(dist))
-            centres[j], dist[far], new_idx[far] = X[far], 0.0, j
-            counts = np.bincount(new_idx, minlength=k)
-        if idx is not None and np.array_equal(new_idx, idx):
-            break
-        idx = new_idx
-        members = sparse.csr_matrix((np.ones(n), (idx, np.arange(n))), shape=(k, n))
-        centres = (members @ X) / counts[:, None]
-    dist, idx = _nearest(X, centres)
-    return centres, idx, float(np.sum(dist ** 2))
+FORMAT = "vlmm-prototypes"
+VERSION = 1
 
 
 class Prototypes:
@@ -82,11 +37,9 @@ class Prototypes:
         the same features from test data.
     rng : numpy.random.Generator, int or None
     n_init : int
-        Restarts (k-means++ seeds, 10 Lloyd iterations each); the one with the
-        lowest distortion is refined to convergence.
+        k-means restarts (k-means++ seeds); the one with the lowest distortion is kept.
     max_iter : int
-        Lloyd iterations at most for that refinement (it stops when no frame
-        changes prototype).
+        Lloyd iterations at most per restart.
 
     Attributes
     ----------
@@ -98,7 +51,7 @@ class Prototypes:
     def __init__(self, n_prototypes, lam=None, window=None, rng=None, n_init=5, max_iter=300):
         self.n_prototypes = check_int(n_prototypes, "n_prototypes", minimum=1)
         self.lam = None if lam is None else check_float(lam, "lam", minimum=1e-12)
-        self.window = _check_window(window)
+        self.window = check_window(window)
         self.rng = check_rng(rng)
         self.n_init = check_int(n_init, "n_init", minimum=1)
         self.max_iter = check_int(max_iter, "max_iter", minimum=1)
@@ -127,21 +80,44 @@ class Prototypes:
             raise ValueError("every sequence in F must have the same dimension")
         if X.shape[0] < self.n_prototypes:
             raise ValueError(f"{X.shape[0]} frames cannot make {self.n_prototypes} prototypes")
-        # Every restart is refined briefly; the best of them is refined to convergence.
-        best = None
-        for _ in range(self.n_init):
-            centres, _, distortion = _lloyd(X, _kmeans_pp(X, self.n_prototypes, self.rng),
-                                            min(RESTART_ITER, self.max_iter))
-            if best is None or distortion < best[1]:
-                best = (centres, distortion)
-        centres, _, distortion = _lloyd(X, best[0], self.max_iter)
-        self.vectors, self.distortion = centres, distortion
+        from sklearn.cluster import KMeans
+        # tol=0: iterate until no frame changes prototype (a Lloyd fixed point).
+        km = KMeans(self.n_prototypes, init="k-means++", n_init=self.n_init, max_iter=self.max_iter, tol=0.0,
+                    random_state=int(self.rng.integers(2**31))).fit(X)
+        self.vectors, self.distortion = km.cluster_centers_.astype(float), float(km.inertia_)
         self._tree = cKDTree(self.vectors)
         return self
 
+    @classmethod
+    def from_vectors(cls, vectors, lam, window=None):
+        """Prototypes given directly, shape (n_prototypes, 2 d), e.g. made by hand or loaded."""
+        vectors = check_array(vectors, "vectors", ndim=2)
+        if vectors.shape[0] < 1 or vectors.shape[1] % 2:
+            raise ValueError(f"vectors must have shape (n_prototypes, 2 d), got {vectors.shape}")
+        out = cls(vectors.shape[0], lam=lam, window=window)
+        out.vectors, out.distortion = vectors.copy(), float("nan")
+        out._tree = cKDTree(out.vectors)
+        return out
+
+    def to_dict(self):
+        """JSON-ready data: the vectors (exact, as JSON floats), λ and the window."""
+        self._check_fitted()
+        return {"format": FORMAT, "version": VERSION, "lam": self.lam, "window": self.window,
+                "vectors": self.vectors.tolist()}
+
+    @classmethod
+    def from_dict(cls, data, source="prototype data"):
+        """Rebuild from :meth:`to_dict` output; malformed data raise ValueError."""
+        if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != VERSION:
+            raise ValueError(f"{source} is not {FORMAT!r} version {VERSION}")
+        try:
+            return cls.from_vectors(data["vectors"], data["lam"], data["window"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{source} is not valid prototype data: {exc}") from None
+
     def _check_fitted(self):
         if self.vectors is None:
-            raise RuntimeError("these Prototypes are not fitted yet: call fit(F) first")
+            raise NotFittedError("these Prototypes are not fitted yet: call fit(F) first")
 
     def assign(self, F):
         """Index of the nearest prototype (Euclidean) of every frame.

@@ -1,0 +1,127 @@
+"""One interface for both behaviour models: every test here runs on each of them."""
+import json
+
+import numpy as np
+import pytest
+
+import toy_behaviour as toy
+from vlmm import NotFittedError, PrototypeVLMM, StructuredModel, predictor_error
+
+MODELS = {
+    "prototype": lambda **kw: PrototypeVLMM(max_memory=3, epsilon=1e-4, **kw),
+    "structured": lambda **kw: StructuredModel(max_memory=2, epsilon=1e-4, **kw),
+}
+TRAIN = [toy.routine(toy.TRAIN), toy.routine("ba")]
+TEST = toy.routine("ab")
+
+
+@pytest.fixture(scope="module", params=sorted(MODELS))
+def kind(request):
+    return request.param
+
+
+@pytest.fixture(scope="module")
+def fitted(kind):
+    """Both models learn their own prototypes (k-means) from the toy routine."""
+    return MODELS[kind](n_prototypes=25, lam=toy.LAM, rng=3).fit(TRAIN)
+
+
+def test_fit_returns_self_and_sets_underscored_attributes(kind):
+    model = MODELS[kind](n_prototypes=25, lam=toy.LAM, rng=3)
+    assert not [k for k in vars(model) if k.endswith("_")]
+    assert model.fit(TRAIN) is model
+    learned = {k for k in vars(model) if k.endswith("_") and not k.startswith("_")}
+    assert "prototypes_" in learned
+    assert {"vlmm_"} <= learned if kind == "prototype" else {
+        "keys_", "key_prototypes_", "key_of_", "atomic_behaviours_", "key_model_"} <= learned
+
+
+def test_refitting_gives_the_same_model(kind, fitted):
+    again = MODELS[kind](n_prototypes=25, lam=toy.LAM, rng=3).fit(TRAIN)
+    assert again.to_dict() == fitted.to_dict()
+    fitted_twice = MODELS[kind](n_prototypes=25, lam=toy.LAM, rng=np.random.default_rng(3))
+    assert fitted_twice.fit(TRAIN).to_dict() == fitted_twice.fit(TRAIN).to_dict()
+
+
+def test_shapes_and_seeds(fitted):
+    d = 2
+    C = fitted.generate(200, rng=0, mode="stochastic")
+    assert C.shape == (200, d) and np.isfinite(C).all()
+    np.testing.assert_array_equal(C, fitted.generate(200, rng=0))
+    np.testing.assert_array_equal(fitted.generate(150, mode="ml", rng=1), fitted.generate(150, mode="ml", rng=2))
+    fut = fitted.predict(TEST[:80], horizon=20, n_samples=8, rng=0)
+    assert fut.shape == (8, 20, d) and np.isfinite(fut).all()
+    np.testing.assert_array_equal(fut, fitted.predict(TEST[:80], horizon=20, n_samples=8, rng=0))
+    ml = fitted.extrapolate(TEST[:80], horizon=20)
+    assert ml.shape == (20, d)
+    np.testing.assert_array_equal(ml, fitted.predict(TEST[:80], horizon=20, n_samples=3, mode="ml")[1])
+    err = predictor_error(fitted, [TEST], horizon=20, n_samples=8, rng=0)
+    assert err.mean.shape == (20,) and np.isfinite(err.mean).all() and (err.count > 0).all()
+    # Predictions are good on the toy: within a few prototype spacings a second ahead.
+    assert err.mean[-1] < 5 * toy.STEP
+
+
+def test_save_load_round_trip(fitted, tmp_path):
+    path = tmp_path / "model.json"
+    fitted.save(path)
+    loaded = type(fitted).load(path)
+    assert loaded.to_dict() == fitted.to_dict()
+    np.testing.assert_array_equal(loaded.generate(100, rng=4), fitted.generate(100, rng=4))
+    np.testing.assert_array_equal(loaded.predict(TEST[:90], 15, 5, rng=2), fitted.predict(TEST[:90], 15, 5, rng=2))
+
+
+def test_load_refuses_malformed_files(fitted, tmp_path):
+    path = tmp_path / "model.json"
+    fitted.save(path)
+    text = path.read_text()
+    path.write_text(text[: len(text) // 2])
+    with pytest.raises(ValueError, match="truncated or not JSON"):
+        type(fitted).load(path)
+    other = StructuredModel if isinstance(fitted, PrototypeVLMM) else PrototypeVLMM
+    path.write_text(text)
+    with pytest.raises(ValueError, match="load it with that class"):
+        other.load(path)
+    for change, match in [(lambda d: d.update(version=9), "version"),
+                          (lambda d: d.update(format="x"), "format"),
+                          (lambda d: d["prototypes"].update(vectors=[[0.1, 0.2, 0.3]]), "2 d"),
+                          (lambda d: d.pop("fitted"), "fitted")]:
+        bad = json.loads(text)
+        change(bad)
+        path.write_text(json.dumps(bad))
+        with pytest.raises(ValueError, match=match):
+            type(fitted).load(path)
+
+
+def test_use_before_fit(kind):
+    model = MODELS[kind](n_prototypes=25, lam=toy.LAM)
+    for call in (lambda: model.generate(10), lambda: model.predict(TEST, 5), lambda: model.extrapolate(TEST, 5),
+                 lambda: model.save("never.json"), lambda: predictor_error(model, TEST, horizon=5),
+                 lambda: model.continuations(TEST, 5)):
+        with pytest.raises(NotFittedError, match="fit"):
+            call()
+    assert issubclass(NotFittedError, ValueError) and issubclass(NotFittedError, AttributeError)
+
+
+def test_bad_input(fitted):
+    history = TEST[:80]
+    for call, exc, match in [
+        (lambda: fitted.generate(50, mode="greedy"), ValueError, "mode"),
+        (lambda: fitted.predict(history, 5, mode="greedy"), ValueError, "mode"),
+        (lambda: predictor_error(fitted, TEST, horizon=5, mode="greedy"), ValueError, "mode"),
+        (lambda: fitted.predict(np.hstack([history, history]), 5), ValueError, "dimensions"),
+        (lambda: fitted.predict(np.where(np.arange(80)[:, None] == 3, np.nan, history), 5), ValueError, "NaN"),
+        (lambda: fitted.predict(history, 0), ValueError, "horizon"),
+        (lambda: fitted.extrapolate(history[:2], 5), ValueError, "derivative window"),
+        (lambda: fitted.predict(history[:, 0], 5), ValueError, "2-D"),
+        (lambda: fitted.generate(0), ValueError, "n_frames"),
+        (lambda: fitted.generate(10, rng="seed"), TypeError, "rng"),
+        (lambda: fitted.continuations(history, 5, frames=[0]), ValueError, "derivative window"),
+        (lambda: predictor_error(fitted, "x", horizon=5), TypeError, "sequences"),
+        (lambda: predictor_error(fitted, [], horizon=5), ValueError, "empty"),
+        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM, rng="x"), TypeError, "rng"),
+        (lambda: type(fitted)(n_prototypes=25, lam=-1), ValueError, "lam"),
+        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM, window=4), ValueError, "odd"),
+        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM).fit([TEST, TEST[:, :1]]), ValueError, "dimension"),
+    ]:
+        with pytest.raises(exc, match=match):
+            call()
