@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from matplotlib.testing.compare import compare_images
 
-from vlmm import _io, plotting
+from vlmm import _io, claims, plotting
 from vlmm.paths import COMMITTED_FIGURES
 
 matplotlib.use("Agg")
@@ -22,7 +22,10 @@ PNG_TOLERANCE = 5.0
 @pytest.mark.skipif(not REGENERATED, reason="set VLMM_REGENERATED (make test does) to compare")
 def test_regenerated_figures_match_committed():
     regen = Path(REGENERATED)
-    committed = sorted(p for p in COMMITTED_FIGURES.iterdir() if p.suffix in (".png", ".csv", ".gif", ".md"))
+    # The replicate study's CSVs are written by `python -m vlmm.claims`, not by a
+    # notebook; tests/test_claims.py re-runs a replicate of each data set instead.
+    committed = sorted(p for p in COMMITTED_FIGURES.iterdir()
+                       if p.suffix in (".png", ".csv", ".gif", ".md") and p.name not in claims.OUTPUTS)
     assert committed, "no committed figures"
     missing = [p.name for p in committed if not (regen / p.name).exists()]
     assert not missing, f"the notebooks no longer write {missing}"

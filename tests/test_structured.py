@@ -8,7 +8,7 @@ from scipy.spatial.distance import cdist
 import toy_behaviour as toy
 from vlmm import StructuredModel, datasets, experiments, predictor_error
 from vlmm.dtw import OpenEndDTW, dtw, pairwise
-from vlmm.evaluation import movement_blocks, order_fractions, templates_per_repetition
+from vlmm.evaluation import movement_blocks, order_fractions, template_labels, templates_per_repetition
 from vlmm.structured import key_prototypes
 
 
@@ -261,8 +261,9 @@ def test_structured_prediction_runs_and_refuses_bad_input(fitted):
     C = ds.test[0].C[:200]
     err = predictor_error(sm, C, horizon=30, n_samples=4, rng=0)
     assert np.isfinite(err.mean).all() and (err.count > 0).all()
-    per_rep = templates_per_repetition(sm, ds.train)
-    blocks = movement_blocks(*sm.generate(300, rng=1, return_knots=True), ds.train, per_rep)
+    labels = template_labels(sm, ds.train)
+    per_rep = templates_per_repetition(sm, ds.train, labels)
+    blocks = movement_blocks(sm.generate(300, rng=1, return_knots=True)[1], labels, per_rep)
     assert all(lab in ("E1", "E2", "E3", "S") for lab, _ in blocks)
     with pytest.raises(ValueError, match="dimensions"):
         predictor_error(sm, C[:, :20], horizon=5)

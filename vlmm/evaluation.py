@@ -137,7 +137,7 @@ def key_recall(model, sequences):
     return pd.DataFrame(rows)
 
 
-def templates_per_repetition(model, sequences):
+def templates_per_repetition(model, sequences, labels=None):
     """Training instances of atomic behaviours per repetition of each movement.
 
     Returns
@@ -145,7 +145,7 @@ def templates_per_repetition(model, sequences):
     dict of str to float
         For each movement, how many atomic behaviours one repetition spans in training.
     """
-    labels = template_labels(model, sequences)
+    labels = template_labels(model, sequences) if labels is None else labels
     instances = {}
     for ij, ab in model.atomic_behaviours_.items():
         for lab, members in zip(labels[ij], ab.members):
@@ -158,41 +158,35 @@ def templates_per_repetition(model, sequences):
     return {lab: instances[lab] / reps[lab] for lab in instances if lab in reps}
 
 
-def movement_blocks(C, knots, sequences, per_repetition):
+def movement_blocks(knots, labels, per_repetition):
     """The movements a synthetic sequence performs, as blocks with repetition counts.
 
-    Each generated frame is labelled with the movement of its nearest
-    training frame, each template with the label most of its frames have,
-    and consecutive templates with the same label form a block. A block's
-    repetitions are its number of templates divided by the number of
-    templates one repetition of that movement takes in training.
+    Every template a structured model generates is one of its training
+    templates, so it performs the movement its training instances performed
+    (:func:`template_labels`); consecutive templates of one movement form a
+    block. A direct jump between keys (no template) performs nothing and is
+    skipped. A block's repetitions are its number of templates divided by the
+    number one repetition of that movement takes in training.
 
     Parameters
     ----------
-    C : ndarray, shape (n_frames, d)
-        Generated configurations (``StructuredModel.generate``).
     knots : Knots
-        What ``generate(..., return_knots=True)`` returned with them.
-    sequences : list of Sequence
-        Labelled training sequences.
+        What ``StructuredModel.generate(..., return_knots=True)`` returned.
+    labels : dict of (i, j) to list of str
+        :func:`template_labels` of the model.
     per_repetition : dict of str to float
-        :func:`templates_per_repetition` of the model on ``sequences``.
+        :func:`templates_per_repetition` of the model.
 
     Returns
     -------
     list of (str, float)
         (movement, repetitions) per block, in order.
     """
-    frame_labels = nearest_labels(C, sequences)
-    starts = knots.template_frames
-    ends = np.append(starts[1:], len(C))
-    inside = starts < len(C)
-    labels = []
-    for a, b in zip(starts[inside], np.minimum(ends[inside], len(C))):
-        values, counts = np.unique(frame_labels[a:max(b, a + 1)], return_counts=True)
-        labels.append(str(values[np.argmax(counts)]))
     blocks = []
-    for lab in labels:
+    for i, j, l in knots.templates:
+        if l < 0:
+            continue
+        lab = labels[(int(i), int(j))][int(l)]
         if blocks and blocks[-1][0] == lab:
             blocks[-1][1] += 1
         else:
@@ -250,16 +244,17 @@ def order_fractions(blocks, routine):
 def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed=1000):
     """:func:`order_fractions` over ``n_samples`` entirely synthetic sequences of a structured model.
 
-    Sample k is ``model.generate(n_frames, rng=seed + k)``; its frames are
-    labelled by their nearest training frame (:func:`movement_blocks`).
+    Sample k is ``model.generate(n_frames, rng=seed + k)``; its templates
+    are labelled by their training instances (:func:`movement_blocks`).
 
     Returns
     -------
     dict
         :func:`order_fractions`, plus ``samples``.
     """
-    per_rep = templates_per_repetition(model, sequences)
-    blocks = [movement_blocks(*model.generate(n_frames, rng=seed + k, return_knots=True), sequences, per_rep)
+    labels = template_labels(model, sequences)
+    per_rep = templates_per_repetition(model, sequences, labels)
+    blocks = [movement_blocks(model.generate(n_frames, rng=seed + k, return_knots=True)[1], labels, per_rep)
               for k in range(n_samples)]
     return dict(order_fractions(blocks, routine), samples=n_samples)
 

@@ -22,8 +22,26 @@ from scipy.interpolate import BSpline
 from .._checks import check_int
 
 
+def _foreground(frame, background, threshold=30.0, open_px=3, close_px=7):
+    """The outer contour of the largest foreground blob (OpenCV's point array), or None."""
+    diff = cv2.absdiff(frame, background) if frame.dtype == background.dtype == np.uint8 else \
+        np.abs(frame.astype(np.float32) - background.astype(np.float32))
+    mask = (diff > threshold).astype(np.uint8) * 255
+    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN,
+                            cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (open_px, open_px)))
+    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE,
+                            cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (close_px, close_px)))
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return None, mask
+    return max(contours, key=cv2.contourArea), mask
+
+
 def segment(frame, background, threshold=30.0, open_px=3, close_px=7):
     """Foreground mask of the largest moving object, holes filled.
+
+    Background subtraction, then morphological opening and closing; the
+    largest blob's outer contour, filled.
 
     Parameters
     ----------
@@ -37,21 +55,21 @@ def segment(frame, background, threshold=30.0, open_px=3, close_px=7):
     ndarray of uint8, shape (h, w)
         255 inside the figure, 0 elsewhere.
     """
-    diff = np.abs(frame.astype(np.float32) - background.astype(np.float32))
-    mask = (diff > threshold).astype(np.uint8) * 255
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN,
-                            cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (open_px, open_px)))
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE,
-                            cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (close_px, close_px)))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    if n < 2:
+    contour, mask = _foreground(frame, background, threshold, open_px, close_px)
+    if contour is None:
         raise ValueError("no foreground found: the frame equals the background")
-    biggest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    contours, _ = cv2.findContours((labels == biggest).astype(np.uint8), cv2.RETR_EXTERNAL,
-                                   cv2.CHAIN_APPROX_NONE)
     filled = np.zeros_like(mask)
-    cv2.drawContours(filled, contours, -1, 255, thickness=cv2.FILLED)
+    cv2.drawContours(filled, [contour], -1, 255, thickness=cv2.FILLED)
     return filled
+
+
+def _oriented(pts):
+    """Contour points (x, y) as floats, anticlockwise on screen."""
+    pts = pts[:, 0, :].astype(float)
+    x, y = pts[:, 0], pts[:, 1]
+    signed_area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    # In image coordinates (y down) a positive shoelace sum is clockwise on screen.
+    return pts[::-1] if signed_area > 0 else pts
 
 
 def outer_boundary(mask):
@@ -63,11 +81,7 @@ def outer_boundary(mask):
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         raise ValueError("the mask is empty")
-    pts = max(contours, key=len)[:, 0, :].astype(float)
-    x, y = pts[:, 0], pts[:, 1]
-    signed_area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
-    # In image coordinates (y down) a positive shoelace sum is clockwise on screen.
-    return pts[::-1] if signed_area > 0 else pts
+    return _oriented(max(contours, key=len))
 
 
 def reference_point(boundary, previous=None, window=12.0):
@@ -182,7 +196,10 @@ def track(frames, background, n_control=32, samples_per_control=8, threshold=30.
     ref = np.empty((frames.shape[0], 2))
     previous = None
     for t, frame in enumerate(frames):
-        boundary = outer_boundary(segment(frame, background, threshold))
+        contour, _ = _foreground(frame, background, threshold)
+        if contour is None:
+            raise ValueError(f"frame {t}: no foreground found (the frame equals the background)")
+        boundary = _oriented(contour)
         i = reference_point(boundary, previous)
         previous = boundary[i]
         ref[t] = previous
