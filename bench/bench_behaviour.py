@@ -17,7 +17,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from vlmm import VLMM, StructuredModel, _io, datasets, experiments, paper, predictor_error  # noqa: E402
+from vlmm import PrototypeVLMM, StructuredModel, _io, datasets, experiments, paper, predictor_error  # noqa: E402
 
 
 def timed(fn, repeat):
@@ -42,19 +42,18 @@ def main():
     for name, ds in data.items():
         s = experiments.SETTINGS[name]
         t, protos = timed(lambda: experiments.prototypes_for(ds), args.repeat)
-        rows.append((f"{name}: {s.n_prototypes} prototypes (k-means, 5 restarts)", t, None))
-        model = VLMM(5, paper.EPSILON).fit(experiments.token_sequences(protos, ds.train),
-                                           n_symbols=s.n_prototypes)
-        t, _ = timed(lambda: predictor_error(model, protos, ds.test, horizon=s.horizon,
+        rows.append((f"{name}: {s.n_prototypes} prototypes (scikit-learn k-means, 5 restarts)", t, None))
+        model = PrototypeVLMM(prototypes=protos, max_memory=5, epsilon=paper.EPSILON).fit(ds.train)
+        t, _ = timed(lambda: predictor_error(model, ds.test, horizon=s.horizon,
                                              n_samples=paper.N_SAMPLES, rng=np.random.default_rng(0),
                                              progress=False), args.repeat)
         rows.append((f"{name}: prototype VLMM N=5, prediction error over the test set "
                      f"(50 samples/frame, horizon {s.horizon})", t, 5 if name == "silhouette" else None))
         N = {"silhouette": 6, "markers": 4}[name]
-        t, sm = timed(lambda: StructuredModel(max_memory=N).fit(experiments.prototypes_for(ds),
-                                                                ds.train), args.repeat)
+        t, sm = timed(lambda: StructuredModel(prototypes=experiments.prototypes_for(ds), max_memory=N).fit(
+            ds.train), args.repeat)
         rows.append((f"{name}: fit the structured model N={N}, its prototypes included", t, 10))
-        t, _ = timed(lambda: predictor_error(sm, None, ds.test, horizon=s.horizon,
+        t, _ = timed(lambda: predictor_error(sm, ds.test, horizon=s.horizon,
                                              n_samples=paper.N_SAMPLES, rng=np.random.default_rng(0),
                                              progress=False), args.repeat)
         rows.append((f"{name}: structured model, prediction error over the test set", t, 20))

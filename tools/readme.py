@@ -15,12 +15,15 @@ from vlmm import _io
 from vlmm.paths import COMMITTED_FIGURES, ROOT
 
 README = ROOT / "README.md"
+# The documents with generated blocks: the README, and the notebooks' guide (its timings).
+DOCUMENTS = (README, ROOT / "notebooks" / "README.md")
 FILES = {
     "table": COMMITTED_FIGURES / "table_paper_vs_replication.md",
     "behaviour": ROOT / "bench" / "results_behaviour.md",
     "timings": ROOT / "bench" / "timings.md",
+    "notebook_timings": ROOT / "bench" / "notebook_timings.md",
 }
-# (figure, the paper's caption, what it shows, table rows to summarise, notebooks)
+# (figure, the paper's caption, what it shows, table rows to summarise (quantity prefix), notebooks)
 GALLERY = [
     ("fig01a_shape_representation.png", "Fig. 1(a) Spline-based shape representation",
      "A rendered frame and the shape the tracker recovers from its pixels: boundary, 32 B-spline "
@@ -30,13 +33,15 @@ GALLERY = [
     ("fig02_routine_3d.png", "Fig. 2 Structure of the exercise routine for the 3-D motion capture example",
      "E1×2, E2 with S×2 inside, E3 with S×2 inside; key poses rendered with pyvista.", None, ["01"]),
     ("fig03_memory_histograms.png", "Fig. 3 Frequency histograms of state memory lengths within learnt VLMMs",
-     "VLMMs over prototypes, N = 5 and 20.", "prototype VLMM states", ["02"]),
+     "VLMMs over prototypes, N = 5 and 20; counts as automaton states / tree nodes / leaves.",
+     "prototype VLMM states", ["02"]),
     ("fig04_prediction_error.png", "Fig. 4 Comparing variable length Markov models over prototypes ... "
-     "mean error ± mean absolute deviation", "First-order Markov model against VLMMs with N = 5 and 20.",
-     "Fig. 4", ["03"]),
+     "mean error ± mean absolute deviation", "First-order Markov model against VLMMs with N = 5 and 20; "
+     "the verdict over ten replicates: median [95% interval]; replicates holding.", "fig4 ", ["03", "07"]),
     ("fig05_hierarchical_model.png", "Fig. 5 Illustrating a hierarchical behaviour model ... three "
      "alternative templates for a single embedded atomic movement",
-     "M_k over keys, and the alternative templates of one atomic behaviour.", "key prototypes", ["04"]),
+     "The whole M_k (N = 1) with keys as poses, and the templates of the atomic behaviour whose "
+     "templates differ most.", "key prototypes", ["04"]),
     ("fig06_synthesized_humanoid.png", "Fig. 6 Animation of synthesized behaviour",
      "An entirely synthetic marker routine from the structured model (N = 4) driving a humanoid "
      "([animation](figures/fig06_synthesized_humanoid.gif)).", None, ["05"]),
@@ -47,13 +52,22 @@ GALLERY = [
      "within learnt VLMMs", "M_k for N = 4, 6, 8 (silhouettes) and N = 2, 4 (markers).",
      "structured M_k states", ["04"]),
     ("fig09_synthesis_strips.png", "Fig. 9 Sample exercise routine sequences, (a) N = 1, (b) N = 4, "
-     "(c) N = 8", "Entirely synthetic routines from structured models, with the order of movements "
-     "measured over 100 samples.", "Fig. 9", ["05"]),
+     "(c) N = 8", "Entirely synthetic routines from structured models; the order of movements measured "
+     "over many samples and ten replicates.", "fig9 ", ["05", "07"]),
     ("fig10_prediction_error_structured.png", "Fig. 10 Mean predictor performance in the augmented "
-     "configuration space", "Structured models against the prototype VLMM, with the paper's "
-     "likelihood and with ours.", "Fig. 10", ["06"]),
+     "configuration space", "Structured models (the paper's, and an improved variant) against the "
+     "prototype VLMM, with a measured diagnosis.", "fig10 ", ["06", "07"]),
+    ("regularity.png", "(beyond the paper)", "The regularity control: state counts and the Fig. 4 / "
+     "Fig. 10 ratios against how variable the synthetic performer is.", None, ["07"]),
     ("fig11_selection_epsilon.png", "(beyond the paper)", "Held-out log-loss and model size against ε "
-     "and N, with n-gram and HMM baselines, for choosing the settings on your own data.", None, ["08"]),
+     "and N, with n-gram and HMM baselines; ε and N chosen by cross-validation on training data.",
+     None, ["08"]),
+    ("fig14_real_motion.png", "(beyond the paper)", "Real motion capture (treadmill gait, acting): "
+     "the Fig. 4 / Fig. 10 comparison and predicting the next foot strike.", "real motion", ["09"]),
+    ("fig12_recognition.png", "(beyond the paper)", "Recognition, which the paper claims: offline "
+     "classification of movement blocks and online recognition frame by frame.", "recognition", ["10"]),
+    ("fig13_occlusion.png", "(beyond the paper)", "Help for tracking, which the paper claims: filling "
+     "occlusion gaps with the behaviour model against cubic splines.", "tracking help", ["11"]),
     ("fig00_pfsa.png", "(primer)", "A VLMM as an automaton, on a toy routine.", None, ["00"]),
 ]
 NOTEBOOKS = {p.name[:2]: p.name for p in (ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb")}
@@ -61,10 +75,12 @@ NOTEBOOKS = {p.name[:2]: p.name for p in (ROOT / "notebooks").glob("[0-9][0-9]-*
 
 def _summary(table, prefix):
     rows = table[table["quantity"].str.startswith(prefix)]
+    if rows.empty:
+        return ""
     verdicts = sorted(set(rows["verdict"]))
     items = "; ".join(f"{r.dataset} {r.quantity.removeprefix(prefix).strip(' :,')}: {r.ours} "
                       f"(paper {r.paper}, {r.verdict})" for r in rows.itertuples())
-    return f"**{', '.join(verdicts)}** — {items}"
+    return f" **{', '.join(verdicts)}** — {items}"
 
 
 def gallery():
@@ -72,8 +88,10 @@ def gallery():
     lines = ["| | Paper's caption | What it shows; the claim on our data | Notebook |",
              "|---|---|---|---|"]
     for fig, caption, shows, prefix, notebooks in GALLERY:
-        claim = f" {_summary(table, prefix)}" if prefix else ""
-        links = ", ".join(f"[{n}](notebooks/{NOTEBOOKS[n]})" for n in notebooks)
+        if not (COMMITTED_FIGURES / fig).exists():
+            continue
+        claim = _summary(table, prefix) if prefix else ""
+        links = ", ".join(f"[{n}](notebooks/{NOTEBOOKS[n]})" for n in notebooks if n in NOTEBOOKS)
         lines.append(f"| ![](figures/{fig}) | {caption} | {shows}{claim} | {links} |")
     return "\n".join(lines) + "\n"
 
@@ -97,9 +115,10 @@ def render(text):
 
 
 def blocks_in_sync():
-    text = README.read_text()
-    return render(text) == text
+    return all(render(doc.read_text()) == doc.read_text() for doc in DOCUMENTS if doc.exists())
 
 
 if __name__ == "__main__":
-    _io.write_text(README, render(README.read_text()))
+    for doc in DOCUMENTS:
+        if doc.exists():
+            _io.write_text(doc, render(doc.read_text()))

@@ -1,0 +1,92 @@
+"""Build timings (`make bench`): every notebook alone, a full rebuild, a rebuild with nothing to do, make test.
+
+Each notebook is executed on its own (one after another, into a scratch copy,
+its figures into a scratch folder), as a student rerunning a chapter would:
+the classroom target is 30 s. Then, in this tree, ``touch`` the library so
+``make figures`` redoes everything (target 120 s), ``make figures`` again
+(nothing to do; target 3 s) and ``make test`` with .venv present (target
+180 s). After the rebuild ``git status`` must be unchanged: the same seeds
+give byte-identical data, notebooks and figures.
+
+Writes ``bench/timings.md`` (the README's timings table) and
+``bench/notebook_timings.md`` (the table of notebooks/README.md).
+"""
+import datetime
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(ROOT))
+from vlmm import _io  # noqa: E402
+
+CLASSROOM, FIGURES_BUDGET, NOOP_BUDGET, TEST_BUDGET = 30, 120, 3, 180
+ENV = dict(os.environ, TQDM_DISABLE="1", MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
+           VTK_DEFAULT_OPENGL_WINDOW="vtkEGLRenderWindow", PYTHONHASHSEED="0")
+
+
+def timed(cmd, **kwargs):
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, **kwargs)
+    seconds = time.perf_counter() - t0
+    if proc.returncode:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
+    return seconds
+
+
+def git_status():
+    return subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, capture_output=True, text=True).stdout
+
+
+def main():
+    notebooks = sorted((ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb"))
+    solutions = sorted((ROOT / "notebooks" / "solutions").glob("*.ipynb"))
+    jupyter = str(ROOT / ".venv" / "bin" / "jupyter")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(ENV, VLMM_FIGURES=str(Path(tmp) / "figures"))
+        for nb in notebooks + solutions:
+            t = timed([jupyter, "nbconvert", "--to", "notebook", "--execute", "--log-level=WARN",
+                       "--ExecutePreprocessor.record_timing=False", "--ExecutePreprocessor.store_widget_state=False",
+                       "--output-dir", tmp, str(nb)], env=env)
+            rows.append((nb.relative_to(ROOT).as_posix(), t))
+            print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
+    before = git_status()
+    make = ["make", "--no-print-directory"]
+    for path in list((ROOT / "vlmm").rglob("*.py")):
+        path.touch()
+    t_full = timed(make + ["figures"], env=ENV)
+    after = git_status()
+    t_noop = timed(make + ["figures"], env=ENV)
+    t_test = timed(make + ["test"], env=ENV)
+    changed = sorted(set(after.splitlines()) - set(before.splitlines()))
+    today = datetime.date.today().isoformat()
+
+    lines = [f"Measured on {today} on this project's 2-core machine by `make bench` "
+             "(`bench/bench_build.py`); compare within one run.", "",
+             "| command | what it does | time | target |", "|---|---|---|---|",
+             f"| `touch vlmm/**/*.py && make figures` | regenerate every notebook, the replicate study and "
+             f"every figure ({os.cpu_count()} jobs at a time) | {t_full:.0f} s | {FIGURES_BUDGET} s |",
+             f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",
+             f"| `make test` | unit, property and doctest tests, strict nbval over every notebook and "
+             f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |", "",
+             ("After the full `make figures`, `git status` was unchanged: every regenerated notebook, figure "
+              "and CSV was byte-identical to the one in the tree." if not changed else
+              "After the full `make figures`, these files differed from the tree: "
+              + ", ".join(f"`{c[3:]}`" for c in changed) + "."), ""]
+    _io.write_text(HERE / "timings.md", "\n".join(lines) + "\n")
+    table = ["| notebook | run time alone (s) | under 30 s |", "|---|---|---|"]
+    table += [f"| `{name}` | {t:.1f} | {'yes' if t < CLASSROOM else '**no**'} |" for name, t in rows]
+    table += [f"| all, one after another | {sum(t for _, t in rows):.0f} | – |"]
+    _io.write_text(HERE / "notebook_timings.md",
+                   f"Measured on {today} by `make bench`: each notebook executed alone, top to bottom, on this "
+                   "project's 2-core machine.\n\n" + "\n".join(table) + "\n")
+    print("\n".join(lines + table))
+
+
+if __name__ == "__main__":
+    main()
