@@ -110,7 +110,9 @@ $(CLAIMS) &: $(DATA) $(LIB) | $(STAMP)
 FIG08 := figures/fig11_selection_epsilon.png
 $(eval $(call notebook_rule,notebooks/08-model-selection.ipynb,$(FIG08),))
 
-FIG09 := figures/fig14_real_motion.png figures/fig14_real_motion.csv figures/fig14_foot_strike.csv
+FIG09 := figures/fig14_real_motion.png figures/fig14_real_motion.csv figures/fig14_foot_strike.csv \
+	figures/fig14_foot_strike.png figures/fig14_memory_histograms.png figures/fig14_real_motion_synthesis.png \
+	figures/fig14_real_motion_synthesis.gif
 $(eval $(call notebook_rule,notebooks/09-real-motion.ipynb,$(FIG09),$(REAL)))
 
 FIG10 := figures/fig12_recognition.png figures/fig12_recognition.csv

@@ -111,6 +111,23 @@ def test_toy_keys_atomic_behaviours_templates_and_mk(toy_model):
     np.testing.assert_allclose(table["local_minimum_share"], [5 / 7, 1, 1])
 
 
+def test_with_max_memory_is_a_refit(fitted):
+    ds, sm = fitted
+    for N in (1, 2, 6):
+        again = StructuredModel(prototypes=sm.prototypes_, max_memory=N).fit(ds.train)
+        assert sm.with_max_memory(N).to_dict() == again.to_dict()
+    assert sm.max_memory == 4                                  # the original is untouched
+
+
+def test_a_single_pause_is_refused_clearly():
+    protos, _ = toy.prototypes()
+    one_pause = np.vstack([np.tile(toy.POSES[0], (20, 1)), toy.movement("a")[:20]])
+    with pytest.raises(ValueError, match="key"):
+        StructuredModel(prototypes=protos, max_memory=2).fit(one_pause)
+    with pytest.raises(ValueError, match="key"):
+        StructuredModel(prototypes=protos, max_memory="auto", keys="pauses").fit(one_pause)
+
+
 def test_toy_key_sequence(toy_model):
     assert toy_model.key_sequence(toy.routine("ba")).tolist() == [0, 1, 2, 0, 1, 2, 0]
     assert toy_model.key_sequence(toy.movement("12")).tolist() == [2]
@@ -164,8 +181,7 @@ def test_theta_fallback_and_softmin_likelihood(toy_model):
                            prototypes=m.prototypes_).fit(toy.routine(toy.TRAIN))
     state = soft.key_model_.state_index((0,))
     like = np.exp(-(costs - costs.min()) / (0.5 * scale))
-    prior = np.array([p for (_, l, _) in soft.templates_from(0)
-                      for p in [soft.atomic_behaviours_[(0, 1)].probs[l]]])
+    prior = np.array([soft.atomic_behaviours_[(0, 1)].probs[which] for _, which, _ in soft.templates_from(0)])
     post, fallback = soft.posterior(state, 0, costs)
     assert not fallback
     np.testing.assert_allclose(post, like * prior / (like * prior).sum(), rtol=1e-12)

@@ -5,9 +5,10 @@ vlmm.claims`` wrote into ``figures/`` (never retyped); the paper's come
 from :mod:`vlmm.paper`. A row's verdict comes from a rule: ``same`` or
 ``differs`` for settings and sizes, the verdict of ``figures/claims.csv``
 (:mod:`vlmm.claims`) for claims, and ``beyond the paper`` for what the paper
-does not report. The ``why`` of a "differs" or a failed claim is built from
-measurements in those CSVs (the regularity control, the diagnosis of
-notebook 06), not written by hand.
+does not report, judged by a rule of its own (:data:`REAL_RULES`,
+``vlmm.recognition.RULES``, ``vlmm.occlusion.RULES``). The ``why`` of a
+"differs" or a failed claim is built from measurements in those CSVs (the
+regularity control, the diagnosis of notebook 06), not written by hand.
 """
 import numpy as np
 import pandas as pd
@@ -60,7 +61,8 @@ def _sizes(rows, folder):
     level = calibrated_level(regularity)
 
     def at(name, v, statistic):
-        g = regularity[(regularity.dataset == name) & (regularity.variability == v) & (regularity.statistic == statistic)]
+        g = regularity[(regularity.dataset == name) & (regularity.variability == v)
+                       & (regularity.statistic == statistic)]
         return float(g["value"].iloc[0])
 
     for r in states.itertuples():
@@ -125,6 +127,48 @@ def _claims(rows, folder):
         _row(rows, quantity, r.dataset, PAPER_SAYS[rule], ours, r.verdict, why)
 
 
+#: Rules for the real recordings (one performance each, so one run: no interval).
+REAL_RULES = {
+    "vlmm_vs_first_order": "the prototype VLMM's mean E_T over the horizon is below the first-order model's",
+    "structured_vs_vlmm": "the structured model's mean E_T is below the prototype VLMM's",
+    "foot_strike": "the best behaviour model's error in the time to the next foot strike is below the "
+                   "constant-cadence baseline's (the better of its two versions)",
+}
+
+
+def _real_motion(rows, folder):
+    curves = _read(folder, "fig14_real_motion.csv")
+    overall = curves.groupby(["dataset", "model"])["mean"].mean()
+    for name in dict.fromkeys(curves.dataset):
+        models = list(dict.fromkeys(curves[curves.dataset == name].model))
+        first = overall[(name, "first-order")]
+        vlmm = overall[(name, next(m for m in models if m.startswith("prototype VLMM")))]
+        structured = overall[(name, "structured")]
+        for rule, (ours, ok) in {"vlmm_vs_first_order": (vlmm / first, vlmm < first),
+                                 "structured_vs_vlmm": (structured / vlmm, structured < vlmm)}.items():
+            _row(rows, f"real motion: {rule.replace('_', ' ')}", name, "(not measured)", f"ratio {ours:.3f}",
+                 "holds" if ok else "fails", f"beyond the paper, one recording; rule: {REAL_RULES[rule]}")
+    strikes = _read(folder, "fig14_foot_strike.csv").set_index("method")["mae_ms"]
+    cadence = min(v for m, v in strikes.items() if m.startswith("constant cadence"))
+    models = {m: v for m, v in strikes.items() if not m.startswith(("constant cadence", "detector"))}
+    best = min(models, key=models.get)
+    _row(rows, "real motion: foot strike", "gait", "(not measured)",
+         f"{best} {models[best]:.1f} ms, constant cadence {cadence:.1f} ms",
+         "holds" if models[best] < cadence else "fails",
+         f"beyond the paper, {int(_read(folder, 'fig14_foot_strike.csv').n_events.iloc[0])} test strikes; rule: "
+         f"{REAL_RULES['foot_strike']}")
+
+
+def _measured_claims(rows, folder):
+    """The paper's closing claims it never measured: recognition and help for tracking (notebooks 10, 11)."""
+    from . import occlusion, recognition
+    for prefix, module, name in (("recognition", recognition, "fig12_recognition.csv"),
+                                 ("tracking help", occlusion, "fig13_occlusion.csv")):
+        for r in module.verdicts(_read(folder, name)).itertuples():
+            _row(rows, f"{prefix}: {r.rule.split('_', 1)[1].replace('_', ' ')}", "both",
+                 "claimed, not measured", r.values, r.verdict, f"beyond the paper; rule: {r.text}")
+
+
 def table(folder=None):
     """The whole comparison, from the CSVs in ``folder`` (default: the committed ``figures/``).
 
@@ -138,4 +182,6 @@ def table(folder=None):
     _settings(rows, {name: datasets.load(name) for name in datasets.NAMES})
     _sizes(rows, folder)
     _claims(rows, folder)
+    _real_motion(rows, folder)
+    _measured_claims(rows, folder)
     return pd.DataFrame(rows)

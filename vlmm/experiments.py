@@ -55,21 +55,14 @@ def token_sequences(protos, sequences):
 def choose_window(dataset, windows, setting=None, limit=0.03):
     """The derivative window by our rule, on training data only: the smallest with under 3% flicker.
 
-    Returns a table of (window, training tokens, flicker) and the chosen
-    window. Prototypes are made with one k-means restart per window (the
-    rule compares windows, so each gets the same cheap treatment).
+    Returns a table of (window, training tokens, flicker) for every window
+    and the chosen one (:func:`vlmm.tuning.smallest_window`, one k-means
+    restart per window: the rule compares windows, so each gets the same
+    cheap treatment).
     """
-    import pandas as pd
+    from .tuning import smallest_window
     s = SETTINGS[dataset.name] if setting is None else setting
-    rows = []
-    for w in windows:
-        protos = Prototypes(s.n_prototypes, lam=s.lam, window=w, rng=np.random.default_rng(s.seed), n_init=1)
-        protos.fit([protos.augment(seq.C) for seq in dataset.train])
-        tokens = token_sequences(protos, dataset.train)
-        rows.append(dict(window=w, tokens=sum(map(len, tokens)), flicker=flicker(tokens)))
-    table = pd.DataFrame(rows)
-    ok = [r.window for r in table.itertuples() if r.window is not None and r.flicker < limit]
-    return table, min(ok) if ok else None
+    return smallest_window(dataset.train, windows, s.n_prototypes, s.lam, rng=s.seed, limit=limit, stop=False)
 
 
 def derivative_share(protos, sequences):

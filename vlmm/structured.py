@@ -432,6 +432,9 @@ class StructuredModel(BehaviourModel):
             key_prototypes_ = np.concatenate(keys)
             key_prototypes_ = key_prototypes_[np.argsort(speed[key_prototypes_], kind="stable")]
 
+        if len(keys) < 2:
+            raise ValueError(f"only {len(keys)} key found: a structured model needs two keys to have an "
+                             "atomic behaviour between them (raise key_speed or lower key_merge)")
         # Key sequences and atomic-behaviour instances.
         key_of = np.full(P.n_prototypes, -1, dtype=np.int64)
         for g, members in enumerate(keys):
@@ -505,6 +508,26 @@ class StructuredModel(BehaviourModel):
         inner = tokens[(tokens != first) & (tokens != last)] if tokens.size > 2 else tokens[:0]
         inner = inner[key_of[inner] < 0]  # no other key inside an atomic behaviour
         return collapse_repeats(np.concatenate([[first], inner, [last]]))[0]
+
+    def with_max_memory(self, max_memory):
+        """The same model with M_k refitted at another memory N (keys and templates unchanged).
+
+        Keys and atomic behaviours do not depend on N, so models for several N
+        (Figures 8 and 9) share them: this is a fit of M_k on the training key
+        sequences only, exactly what a full fit with ``max_memory`` would give.
+        """
+        import copy
+        self._check_fitted()
+        other = copy.copy(self)
+        other.max_memory = max_memory if max_memory == "auto" else check_int(max_memory, "max_memory", minimum=0)
+        other.memory_selection_ = None
+        if other.max_memory == "auto":
+            key_model, other.memory_selection_ = choose_memory(self.key_sequences_, len(self.keys_), self.epsilon)
+        else:
+            key_model = VLMM(other.max_memory, self.epsilon).fit(self.key_sequences_, n_symbols=len(self.keys_))
+        other._set_structure(self.key_prototypes_, self.keys_, self.atomic_behaviours_, key_model,
+                             self.key_sequences_, self.prototype_occurrences_)
+        return other
 
     # ------------------------------------------------------------- inspection
     def key_sequence(self, sequence):
@@ -693,7 +716,9 @@ class StructuredModel(BehaviourModel):
             return key, state, aligner
         if g != key:
             state = int(self.key_model_.step(state, g))
-        return g, state, OpenEndDTW(self._tpl.as_list(self._tpl.leaving[g]), self._table)
+        leaving = self._tpl.leaving[g]
+        # A key no template leaves (training ended there) is a key with nothing to align.
+        return g, state, OpenEndDTW(self._tpl.as_list(leaving), self._table) if leaving.size else None
 
     def _observe(self, tokens):
         """Walk an observed prototype sequence: per token, (last key, state of M_k, aligner since it)."""

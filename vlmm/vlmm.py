@@ -1036,6 +1036,23 @@ class VLMM:
         K = self.n_symbols
         return self._smoothed(np.full(K, ctx), np.arange(K))
 
+    def log_probs(self, sequence):
+        """log2 of :meth:`predict_proba` of every symbol given the symbols before it in its sequence.
+
+        Parameters
+        ----------
+        sequence : array_like of int, shape (n,)
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            log2 P(x_t | x_0 .. x_{t-1}) with the model's smoothing; their mean
+            is minus :meth:`log_loss`.
+        """
+        self._check_fitted()
+        x = check_symbols(sequence, "sequence", self.n_symbols, allow_empty=False)
+        return np.log2(self._smoothed(self._contexts(x), x))
+
     def log_loss(self, sequence):
         """Mean -log2 of :meth:`predict_proba` over a sequence, in bits per symbol.
 

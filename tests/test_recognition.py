@@ -1,0 +1,185 @@
+"""Recognition (vlmm.recognition): oracles on toys where the answer is known, no look-ahead, bad input."""
+import logging
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from vlmm import VLMM, NotFittedError, Prototypes, PrototypeVLMM, StructuredModel, evaluation, recognition
+from vlmm.data.datasets import Sequence
+
+FPS = 25
+
+
+def _loop(centre, n, phase0, rng, noise=0.003):
+    """A noisy circle of radius 0.1 about ``centre``, 2 s per turn."""
+    t = phase0 + 2 * np.pi * np.arange(n) / (2 * FPS)
+    return np.asarray(centre) + 0.1 * np.column_stack([np.cos(t), np.sin(t)]) + noise * rng.normal(size=(n, 2))
+
+
+def _routine(rng, order=("X", "Y", "X", "Y"), frames=150):
+    """Movements X and Y on disjoint circles: recognition is perfect by construction."""
+    centre = {"X": (0.3, 0.3), "Y": (0.7, 0.7)}
+    C = np.vstack([_loop(centre[m], frames, rng.uniform(0, 2 * np.pi), rng) for m in order])
+    labels = np.repeat(np.array(order), frames)
+    rep = np.tile(np.arange(frames) // (2 * FPS), len(order))
+    return Sequence(C=C, labels=labels, rep=rep, fps=FPS)
+
+
+@pytest.fixture(scope="module")
+def toy():
+    rng = np.random.default_rng(5)
+    train = [_routine(rng), _routine(rng)]
+    test = [_routine(rng, order=("Y", "X", "Y"))]
+    protos = Prototypes(16, lam=2.0, window=5, rng=0)
+    protos.fit([protos.augment(s.C) for s in train])
+    mm = recognition.MovementModels(lambda label: PrototypeVLMM(prototypes=protos, max_memory=3)).fit(train)
+    return train, test, protos, mm
+
+
+def test_segments_blocks_repetitions_windows():
+    s = Sequence(C=np.zeros((10, 1)), labels=np.array(list("AAAABBBBBB")), rep=np.array([0, 0, 1, 1, 0, 0, 0, 1, 1, 1]),
+                 fps=2)
+    assert [(g.label, g.start, g.stop) for g in recognition.segments([s], "block")] == [("A", 0, 4), ("B", 4, 10)]
+    assert [(g.start, g.stop) for g in recognition.segments([s], "repetition")] == [(0, 2), (2, 4), (4, 7), (7, 10)]
+    # 1.5 s at 2 fps = 3 frames: one window in A (the remainder dropped), two in B
+    assert [(g.start, g.stop) for g in recognition.segments([s], "window", 1.5)] == [(0, 3), (4, 7), (7, 10)]
+
+
+def test_training_folds_partition_the_frames():
+    rng = np.random.default_rng(0)
+    one = [_routine(rng)]
+    folds = recognition.training_folds(one, 2)
+    held = sum(len(s) for _, h in folds for s in h)
+    assert held == len(one[0])                                # every frame held out exactly once
+    for fit, h in folds:
+        assert {str(s.labels[0]) for s in fit} == {"X", "Y"}  # every movement left to fit on
+        assert sum(len(s) for s in fit) + sum(len(s) for s in h) == len(one[0])
+    many = [_routine(rng) for _ in range(3)]
+    (_, held0), _ = recognition.training_folds(many, 2)
+    assert sum(len(s) for s in held0) == len(many[0]) + len(many[2])   # whole sequences 0 and 2
+
+
+def test_token_log_probs_are_the_terms_of_log_loss(rng):
+    x = rng.integers(4, size=300)
+    m = VLMM(max_memory=3, epsilon=0.0).fit(x[:200], n_symbols=4)
+    lp = recognition.token_log_probs(m, x[200:])
+    assert lp.shape == (100,) and np.all(lp < 0)
+    assert np.isclose(-lp.mean(), m.log_loss(x[200:]))
+
+
+def test_offline_recognition_is_perfect_on_disjoint_movements(toy):
+    test, mm = toy[1], toy[3]
+    assert mm.movements_ == ["X", "Y"]
+    for by in recognition.BY:
+        r = mm.classify_segments(test, by)
+        assert (r.label == r.predicted).all() and (r.margin > 0).all()
+    assert list(recognition.confusion(mm.classify_segments(test, "block")).to_numpy().ravel()) == [1, 0, 0, 2]
+
+
+def test_hmm_baseline_is_perfect_too(toy):
+    train, test, protos, _ = toy
+    logging.getLogger("hmmlearn").setLevel(logging.ERROR)
+    features = recognition.Features(protos, n_components=2).fit(train)
+    table, chosen = recognition.choose_hmm_states(features, train, candidates=(1, 2))
+    assert set(chosen) == {"X", "Y"} and set(table.n_states) == {1, 2}
+    hmm = recognition.MovementModels(lambda label: recognition.GaussianHMMModel(chosen[label], features)).fit(train)
+    r = hmm.classify_segments(test, "repetition")
+    assert (r.label == r.predicted).all()
+
+
+def test_online_recognition_names_each_block_soon_after_it_starts(toy):
+    _, test, protos, mm = toy
+    s = test[0]
+    predicted = mm.online(s.C, 4)
+    assert predicted.shape == s.labels.shape and predicted[0] == ""     # nothing known at the first frame
+    accuracy, n, delays = recognition.score_online([predicted], test, first_frame=protos.window - 1)
+    assert n == len(s) - protos.window + 1
+    assert accuracy > 0.95
+    assert delays.shape == (2,) and np.all(delays < 0.5)                # named within half a second
+
+
+def test_online_scores_do_not_look_ahead(toy):
+    test, mm = toy[1], toy[3]
+    C = test[0].C
+    full = mm.online_scores(C, 6)
+    for t in (40, 151, 300, 420):
+        part = mm.online_scores(C[:t + 1], 6)
+        np.testing.assert_allclose(part[t], full[t])
+
+
+def test_choose_window_on_training_data(toy):
+    train, _, protos, _ = toy
+    table, chosen = recognition.choose_window(lambda label: PrototypeVLMM(prototypes=protos, max_memory=3), train,
+                                              windows=(2, 8))
+    assert list(table.window) == [2, 8] and chosen in (2, 8)
+    assert table.accuracy.between(0, 1).all()
+    assert chosen == int(table.window[table.accuracy.idxmax()])
+
+
+def test_structured_online_labels_come_from_the_templates():
+    # A figure of eight that pauses at both ends: one movement per lobe.
+    rng = np.random.default_rng(3)
+    t = np.linspace(0, 40 * np.pi, 4000)
+    phase = t - np.sin(2 * t) / 2
+    C = 0.5 + 0.3 * np.column_stack([np.cos(phase), np.sin(2 * phase)]) + 0.002 * rng.normal(size=(4000, 2))
+    labels = np.where(np.sin(phase) >= 0, "U", "L")
+    seq = Sequence(C=C[:3000], labels=labels[:3000], rep=np.zeros(3000, dtype=int), fps=FPS)
+    test = Sequence(C=C[3000:], labels=labels[3000:], rep=np.zeros(1000, dtype=int), fps=FPS)
+    sm = StructuredModel(n_prototypes=24, lam=10, window=7, max_memory=2, rng=0).fit([seq])
+    names = evaluation.template_labels(sm, [seq])
+    predicted = recognition.structured_online(sm, names, test.C)
+    assert predicted.shape == (1000,)
+    assert set(np.unique(predicted)) <= {"", "U", "L"}
+    decided = np.flatnonzero(predicted != "")
+    assert decided.size and np.all(predicted[decided[0]:] != "")         # once a key is seen, always decided
+    assert np.mean(predicted == test.labels) > 0.5
+
+
+def test_recognition_delays_by_hand():
+    labels = np.array(list("AAABBBBCC"))
+    predicted = np.array(list("AAAAABBAA"))
+    np.testing.assert_allclose(recognition.recognition_delays(predicted, labels, fps=2), [1.0, np.nan])
+
+
+def _table(vlmm=1.0, first=1.0, hmm=0.9, structured=0.85, window=0.9):
+    rows = []
+    for d in ("silhouette", "markers"):
+        for key, acc, mode in (("vlmm", vlmm, "repetition"), ("first", first, "repetition"),
+                               ("hmm", hmm, "repetition"), ("structured", structured, "online"),
+                               ("window", window, "online")):
+            rows.append(dict(dataset=d, method=recognition.METHODS[key], mode=recognition.MODES[mode],
+                             accuracy=acc, n=10))
+    return pd.DataFrame(rows)
+
+
+def test_verdicts_follow_the_rules():
+    v = recognition.verdicts(_table()).set_index("rule").verdict.to_dict()
+    assert v == {"recognition_offline": "holds", "recognition_vs_baselines": "fails", "recognition_online": "holds"}
+    v = recognition.verdicts(_table(vlmm=0.95, first=0.9, hmm=0.8, structured=0.7)).set_index("rule").verdict
+    assert list(v) == ["holds", "holds", "fails"]
+    assert recognition.verdicts(_table(vlmm=0.85)).verdict.iloc[0] == "fails"
+
+
+def test_bad_input(toy):
+    train, test, protos, mm = toy
+    with pytest.raises(ValueError, match="by must be"):
+        recognition.segments(train, "frames")
+    with pytest.raises(TypeError, match="Sequence"):
+        recognition.segments([train[0].C])
+    with pytest.raises(TypeError, match="callable"):
+        recognition.MovementModels(3)
+    with pytest.raises(NotFittedError):
+        recognition.MovementModels(lambda label: PrototypeVLMM(prototypes=protos)).classify([test[0].C])
+    with pytest.raises(TypeError, match="list of segments"):
+        mm.classify(test[0].C)
+    with pytest.raises(ValueError, match="window must be >= 1"):
+        mm.online_scores(test[0].C, 0)
+    with pytest.raises(ValueError, match="one length"):
+        recognition.recognition_delays(["A"], ["A", "B"], 25)
+    with pytest.raises(ValueError, match="one prediction per sequence"):
+        recognition.score_online([], test)
+    with pytest.raises(ValueError, match="lacks columns"):
+        recognition.verdicts(pd.DataFrame(dict(dataset=["x"])))
+    with pytest.raises(TypeError, match="cannot score"):
+        recognition.log_likelihood(object(), test[0].C)

@@ -1,0 +1,536 @@
+"""Gait events: foot strikes found in marker trajectories, and predicted (beyond the paper).
+
+The paper predicts configurations; a gait lab wants the events that
+configurations imply, above all the next foot strike. This module finds foot
+strikes in configuration vectors, observed or predicted, with a detector
+learned from labelled strikes (:class:`StrikeDetector`), asks a behaviour
+model's continuations when the next one comes (:func:`predict_next_strike`),
+and sets beside it the baseline a clinician would use: constant cadence
+(:func:`constant_cadence`).
+
+The detector looks for one simple pattern per foot: an extremum of one
+coordinate of one marker in object-centred coordinates (the performer faces
++y, z is up: :func:`vlmm.data.motion.object_centred`), such as the heel's
+most forward position relative to the pelvis (Zeni, Richards and Higginson,
+Gait & Posture 27, 2008). Which pattern, how wide its window, and its lag
+behind the labelled strike are learned from the training frames.
+
+>>> import numpy as np
+>>> t = np.arange(400)
+>>> C = np.full((400, 6), 0.5)                          # two markers, LHEE and RHEE: (x, y, z) each
+>>> C[:, 1] += 0.1 * np.cos(2 * np.pi * t / 100)        # the left heel is most forward at t = 0, 100, ...
+>>> C[:, 4] += 0.1 * np.cos(2 * np.pi * (t - 50) / 100)  # the right heel at t = 50, 150, ...
+>>> ev = np.zeros(8, dtype=[("label", "U32"), ("context", "U16"), ("frame", "i8")])
+>>> ev["label"], ev["frame"] = STRIKE, np.arange(3, 400, 50)          # strikes 3 frames after
+>>> ev["context"] = np.where(ev["frame"] % 100 == 3, "Left", "Right")
+>>> det = StrikeDetector(["LHEE", "RHEE"], candidates=[("HEE", "forward", "max")]).fit([C], [ev])
+>>> det.pattern_, det.radius_, det.offset_
+(('HEE', 'forward', 'max'), 2, {'Left': 3.0, 'Right': 3.0})
+>>> det.detect(C)["frame"]
+array([ 53., 103., 153., 203., 253., 303., 353.])
+"""
+import itertools
+
+import numpy as np
+from scipy.ndimage import maximum_filter1d
+
+from ._checks import NotFittedError, check_array, check_index_array, check_int
+from .prediction import Continuations, predicted_frames
+
+STRIKE = "Foot Strike"
+SIDES = ("Left", "Right")
+# Axes of object-centred coordinates (vlmm.data.motion.object_centred): facing +y, z up.
+AXES = {"forward": 1, "up": 2}
+# Patterns tried, as (marker without its side prefix, axis, extremum): the
+# heel most forward (Zeni et al.), the heel or toe lowest, the ankle most forward.
+CANDIDATES = (("HEE", "forward", "max"), ("HEE", "up", "min"), ("MT2", "up", "min"), ("LM", "forward", "max"))
+# Half-widths (frames) of the extremum's window tried, smallest first.
+RADII = (2, 3, 4, 6, 8, 12, 16, 24)
+EVENT_DTYPE = np.dtype([("frame", "f8"), ("context", "U16"), ("known", "f8")])
+
+
+def labelled_strikes(events):
+    """The labelled foot strikes of ``events`` as detector output: each known the moment it happens.
+
+    Parameters
+    ----------
+    events : ndarray of :data:`vlmm.data.motion.EVENT_DTYPE`
+        Needs fields ``label``, ``context`` and ``frame``.
+
+    Returns
+    -------
+    ndarray of :data:`EVENT_DTYPE`, sorted by frame
+    """
+    e = events[events["label"] == STRIKE]
+    out = np.zeros(e.size, EVENT_DTYPE)
+    out["frame"], out["context"], out["known"] = e["frame"], e["context"], e["frame"]
+    return np.sort(out, order="frame")
+
+
+def peaks(x, radius):
+    """Where ``x`` is the largest value within ``radius`` frames either side, along its last axis.
+
+    Parameters
+    ----------
+    x : ndarray, shape (..., n_frames)
+        NaN allowed (e.g. predictions that stop short).
+    radius : int
+
+    Returns
+    -------
+    ndarray of bool, shape (..., n_frames)
+        Frames within ``radius`` of an end, or with NaN in their window, are
+        never peaks: whether they are the largest is not known. Of equal
+        neighbouring maxima only the first counts.
+    """
+    x = np.asarray(x, float)
+    radius = check_int(radius, "radius", minimum=1)
+    size = 2 * radius + 1
+    unknown = maximum_filter1d(np.isnan(x).astype(np.uint8), size, axis=-1, mode="constant", cval=1) > 0
+    y = np.where(np.isnan(x), -np.inf, x)
+    top = (y == maximum_filter1d(y, size, axis=-1, mode="constant", cval=-np.inf)) & ~unknown
+    top[..., 1:] &= ~top[..., :-1]
+    return top
+
+
+def _cells(strike_frames):
+    """Bounds of each strike's cell: halfway to its neighbours (half its one neighbour's interval at the ends)."""
+    s = np.asarray(strike_frames, float)
+    mid = (s[1:] + s[:-1]) / 2
+    lo = np.concatenate([[s[0] - (mid[0] - s[0])], mid]) if s.size > 1 else s - np.inf
+    hi = np.concatenate([mid, [s[-1] + (s[-1] - mid[-1])]]) if s.size > 1 else s + np.inf
+    return lo, hi
+
+
+class StrikeDetector:
+    """Foot strikes in configuration vectors of walking, learned from labelled strikes.
+
+    For each pattern of :data:`CANDIDATES` and each window half-width of
+    :data:`RADII` (smallest first), the training frames' extrema are
+    matched with the labelled strikes: every labelled strike owns the frames
+    halfway to its neighbours on the same foot, and is *hit* if exactly one
+    extremum lies there (none is a miss, more are false alarms). A pattern's
+    radius is the smallest with no miss and no false alarm; its lag on each
+    foot is the median of labelled strike minus extremum. The pattern
+    chosen is the one with the smallest mean absolute timing error after
+    that lag (ties: the first in :data:`CANDIDATES`). Strikes whose cell
+    reaches within a radius of a sequence's end are not scored.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Marker names in the order of C's points (``datasets.GAIT_MARKERS``).
+    prefixes : dict, optional
+        Side to marker-name prefix; default ``{"Left": "L", "Right": "R"}``.
+    candidates : sequence of (str, str, str), optional
+        Patterns as (marker without prefix, "forward" or "up", "max" or "min").
+    radii : sequence of int, optional
+
+    Attributes (after :meth:`fit`)
+    ------------------------------
+    pattern_ : (str, str, str)
+        The chosen pattern.
+    radius_ : int
+        Frames either side an extremum must dominate; a strike is known
+        online ``radius_`` frames after its extremum.
+    offset_ : dict
+        Per side, frames from the extremum to the strike.
+    history_ : int
+        Observed frames needed before now to see a strike just after it
+        (:attr:`radius_` plus the largest lag).
+    columns_ : ndarray of int, shape (2,)
+        The coordinate of C read for each side, in the order of :data:`SIDES`.
+    sign_ : float
+        +1 for maxima, -1 for minima.
+    table_ : pandas.DataFrame
+        Every pattern at its radius: hits, misses, false alarms, timing error.
+    """
+
+    def __init__(self, names, prefixes=None, candidates=CANDIDATES, radii=RADII):
+        self.names = tuple(names)
+        self.prefixes = dict(prefixes or {"Left": "L", "Right": "R"})
+        if set(self.prefixes) != set(SIDES):
+            raise ValueError(f"prefixes must name both sides {SIDES}, got {sorted(self.prefixes)}")
+        self.candidates = tuple(tuple(c) for c in candidates)
+        for marker, axis, extremum in self.candidates:
+            if axis not in AXES or extremum not in ("max", "min"):
+                raise ValueError(f"a candidate is (marker, 'forward' or 'up', 'max' or 'min'), "
+                                 f"got {(marker, axis, extremum)}")
+        if not self.candidates:
+            raise ValueError("candidates is empty: give at least one pattern")
+        self.radii = tuple(sorted(check_int(r, "radius", minimum=1) for r in radii))
+        if not self.radii:
+            raise ValueError("radii is empty: give at least one window half-width")
+
+    def _columns(self, marker, axis):
+        cols = []
+        for side in SIDES:
+            name = self.prefixes[side] + marker
+            if name not in self.names:
+                raise ValueError(f"marker {name} is not among the names {self.names}")
+            cols.append(3 * self.names.index(name) + AXES[axis])
+        return np.array(cols)
+
+    # ------------------------------------------------------------------ fitting
+    def fit(self, sequences, events):
+        """Learn the pattern, its radius and its lags from labelled training strikes.
+
+        Parameters
+        ----------
+        sequences : list of ndarray, shape (n_frames, 3 * n_markers), or Sequence
+            Training configuration vectors (object-centred, facing +y, z up).
+        events : list of ndarray
+            Each sequence's labelled events (fields ``label``, ``context``,
+            ``frame``), with foot strikes of both feet.
+
+        Returns
+        -------
+        self
+
+        Raises
+        ------
+        ValueError
+            If a foot has fewer than two labelled strikes, or no pattern finds
+            every scored strike exactly once at any radius.
+        """
+        import pandas as pd
+
+        Cs = [check_array(getattr(s, "C", s), f"sequences[{i}]", ndim=2) for i, s in enumerate(sequences)]
+        if len(Cs) != len(events):
+            raise ValueError(f"got {len(Cs)} sequences but {len(events)} event arrays")
+        labelled = [labelled_strikes(e) for e in events]
+        for side in SIDES:
+            if sum(int((e["context"] == side).sum()) for e in labelled) < 2:
+                raise ValueError(f"fewer than two labelled {side} foot strikes: nothing to learn from")
+        rows, fitted = [], []
+        for marker, axis, extremum in self.candidates:
+            cols, sign = self._columns(marker, axis), 1.0 if extremum == "max" else -1.0
+            for radius in self.radii:
+                score = self._score(Cs, labelled, cols, sign, radius)
+                if score["misses"] == 0 and score["false_alarms"] == 0 and score["hits"] > 0:
+                    break
+            rows.append(dict(pattern=f"{marker} {axis} {extremum}", radius=radius, **score))
+            fitted.append((marker, axis, extremum))
+        self.table_ = pd.DataFrame(rows)
+        clean = self.table_[(self.table_.misses == 0) & (self.table_.false_alarms == 0) & (self.table_.hits > 0)]
+        if clean.empty:
+            raise ValueError("no pattern finds every labelled strike exactly once at any radius")
+        best = int(clean["mae_frames"].idxmin())
+        self.pattern_ = fitted[best]
+        self.radius_ = int(self.table_.radius[best])
+        self.offset_ = {side: float(self.table_[f"lag_{side}"][best]) for side in SIDES}
+        self.history_ = self.radius_ + max(0, int(np.ceil(max(self.offset_.values()))))
+        self.columns_ = self._columns(*self.pattern_[:2])
+        self.sign_ = 1.0 if self.pattern_[2] == "max" else -1.0
+        return self
+
+    @staticmethod
+    def _score(Cs, labelled, cols, sign, radius):
+        lags = {side: [] for side in SIDES}
+        misses = false_alarms = 0
+        for C, lab in zip(Cs, labelled):
+            top = peaks(sign * C[:, cols].T, radius)
+            for k, side in enumerate(SIDES):
+                s = lab["frame"][lab["context"] == side]
+                if s.size == 0:
+                    continue
+                lo, hi = _cells(s)
+                scored = (lo >= radius) & (hi <= C.shape[0] - 1 - radius)
+                p = np.flatnonzero(top[k])
+                owner = np.searchsorted(hi, p, side="right")  # the cell each extremum falls in
+                inside = (owner < s.size) & (p >= lo[np.minimum(owner, s.size - 1)])
+                count = np.bincount(owner[inside], minlength=s.size)
+                misses += int(np.sum(scored & (count == 0)))
+                false_alarms += int(np.sum(np.where(scored, np.maximum(count - 1, 0), 0)))
+                hit = scored & (count == 1)
+                peak_of = np.zeros(s.size)
+                peak_of[owner[inside]] = p[inside]
+                lags[side] += (s[hit] - peak_of[hit]).tolist()
+        offset = {side: float(np.median(v)) if v else np.nan for side, v in lags.items()}
+        errors = np.concatenate([np.abs(np.array(v) - offset[side]) for side, v in lags.items()])
+        return dict(hits=int(errors.size), misses=misses, false_alarms=false_alarms,
+                    mae_frames=float(errors.mean()) if errors.size else np.nan,
+                    **{f"lag_{side}": offset[side] for side in SIDES})
+
+    def check_fitted(self):
+        """Raise NotFittedError unless :meth:`fit` has run."""
+        if not hasattr(self, "pattern_"):
+            raise NotFittedError("this StrikeDetector is not fitted yet: call fit(sequences, events) first")
+
+    # ---------------------------------------------------------------- detection
+    def signal(self, C):
+        """The pattern's coordinate of each foot, signed so that strikes are maxima.
+
+        Parameters
+        ----------
+        C : ndarray, shape (..., n_frames, d)
+
+        Returns
+        -------
+        ndarray, shape (..., 2, n_frames)
+            Left foot, then right.
+        """
+        self.check_fitted()
+        C = np.asarray(C, float)
+        if C.ndim < 2 or C.shape[-1] != 3 * len(self.names):
+            raise ValueError(f"C must have shape (..., n_frames, {3 * len(self.names)}), got {C.shape}")
+        return self.sign_ * np.moveaxis(C[..., self.columns_], -1, -2)
+
+    def detect(self, C):
+        """Foot strikes in one sequence of configuration vectors.
+
+        Parameters
+        ----------
+        C : ndarray, shape (n_frames, d)
+
+        Returns
+        -------
+        ndarray of :data:`EVENT_DTYPE`, sorted by frame
+            ``frame``: the extremum plus the learned lag (a strike may fall
+            just after the last frame); ``known``: the frame from which an
+            online detector knows it (the extremum plus :attr:`radius_`).
+        """
+        C = check_array(C, "C", ndim=2)
+        top = peaks(self.signal(C), self.radius_)
+        out = []
+        for k, side in enumerate(SIDES):
+            p = np.flatnonzero(top[k]).astype(float)
+            e = np.zeros(p.size, EVENT_DTYPE)
+            e["frame"], e["context"], e["known"] = p + self.offset_[side], side, p + self.radius_
+            out.append(e)
+        return np.sort(np.concatenate(out), order="frame")
+
+    def first_strike_after(self, signal, now):
+        """Frames from ``now`` (an index of the last axis) to the first strike after it, either foot; NaN if none.
+
+        ``signal`` is :meth:`signal` of past and predicted frames, shape (..., 2, n_frames).
+        """
+        top = peaks(signal, self.radius_)
+        offset = np.array([self.offset_[side] for side in SIDES])[:, None]
+        t = np.arange(signal.shape[-1]) - now + offset
+        t = np.where(top & (t > 0), t, np.inf).min(axis=(-2, -1))
+        return np.where(np.isfinite(t), t, np.nan)
+
+    def next_strike(self, past, future):
+        """Frames from now to the next foot strike of either foot in ``future``.
+
+        Parameters
+        ----------
+        past : ndarray, shape (..., n_past, d)
+            Observed frames up to now (the last row); the last
+            :attr:`history_` are enough, and fewer only hide strikes just
+            after now.
+        future : ndarray, shape (..., horizon, d)
+            Frames after now, observed or predicted; leading axes broadcast
+            against ``past``'s.
+
+        Returns
+        -------
+        ndarray, shape (...)
+            Time to the first strike strictly after now, in frames (the
+            learned lag makes it fractional where the feet's lags are); NaN
+            where none is detected within the future.
+        """
+        self.check_fitted()
+        past, future = np.asarray(past, float), np.asarray(future, float)
+        if past.ndim < 2 or future.ndim < 2 or past.shape[-2] == 0:
+            raise ValueError(f"past and future must have shape (..., n_frames, d) with at least one past frame, "
+                             f"got {past.shape} and {future.shape}")
+        past = past[..., -self.history_:, :]
+        lead = np.broadcast_shapes(past.shape[:-2], future.shape[:-2])
+        past = np.broadcast_to(past, lead + past.shape[-2:])
+        future = np.broadcast_to(future, lead + future.shape[-2:])
+        signal = self.signal(np.concatenate([past, future], axis=-2))
+        return self.first_strike_after(signal, past.shape[-2] - 1)
+
+    def next_strike_in(self, C, frames, horizon):
+        """Frames to the next strike after each of ``frames``, read from C itself (its true future).
+
+        What :func:`predict_next_strike` would give if a model predicted the
+        future perfectly: the detector's own error, a floor for every model.
+
+        Parameters
+        ----------
+        C : ndarray, shape (n_frames, d)
+        frames : array_like of int
+        horizon : int
+            Frames after each frame to look at (as a model's continuations).
+
+        Returns
+        -------
+        ndarray, shape (n_frames_predicted,)
+            NaN where no strike is detected within the horizon (or C ends first).
+        """
+        C = check_array(C, "C", ndim=2)
+        frames = check_index_array(frames, "frames", C.shape[0]).ravel()
+        horizon = check_int(horizon, "horizon", minimum=1)
+        at = frames[:, None] + np.arange(-self.history_ + 1, horizon + 1)[None, :]
+        inside = (at >= 0) & (at < C.shape[0])
+        signal = self.signal(np.where(inside[..., None], C[np.clip(at, 0, C.shape[0] - 1)], np.nan))
+        return self.first_strike_after(signal, self.history_ - 1)
+
+# ------------------------------------------------------------------ prediction
+def predict_next_strike(model, detector, C, frames, horizon, n_samples=20, rng=None):
+    """The time to the next foot strike after each of ``frames``, from a behaviour model's continuations.
+
+    At each frame t the model continues C[:t + 1] (``model.continuations``,
+    no look-ahead); the detector reads the last observed frames and each
+    continuation, and the sample's time is its first strike after t. Only
+    the detector's two coordinates of the continuations are evaluated
+    (the Hermite curves of equation 8's knots are per coordinate).
+
+    Parameters
+    ----------
+    model : PrototypeVLMM or StructuredModel
+        Fitted on the same kind of configuration vectors.
+    detector : StrikeDetector
+        Fitted.
+    C : ndarray, shape (n_frames, d)
+    frames : array_like of int
+        Frames to predict from (each with a full derivative window).
+    horizon : int
+        Frames of each continuation; strikes later than about ``horizon -
+        detector.radius_`` are not seen.
+    n_samples : int
+    rng : numpy.random.Generator, int or None
+
+    Returns
+    -------
+    time : ndarray, shape (n_frames_predicted,)
+        The median over samples, a sample with no strike within the horizon
+        counting as the horizon.
+    samples : ndarray, shape (n_frames_predicted, n_samples)
+        Each sample's time (NaN: none within the horizon).
+    """
+    detector.check_fitted()
+    C = model.check_sequence(C)
+    frames = np.asarray(frames).ravel()
+    if frames.size == 0 or np.any(np.diff(frames) <= 0):
+        raise ValueError("frames must be a non-empty, strictly increasing array of frame indices")
+    cont = model.continuations(C, horizon, n_samples, rng, frames=frames, beyond_data=True)
+    order = np.argsort(cont.frame, kind="stable")  # chains grouped by frame, whatever the model's order
+    cols, P = detector.columns_, model.prototypes_
+    part = Continuations(cont.frame[order], cont.Cdot[:, cols], cont.tokens[order], cont.times[order])
+    future = predicted_frames(C[:, cols], part, P.configuration[:, cols], P.velocity[:, cols], horizon)
+    h = detector.history_
+    back = part.frame[:, None] + np.arange(-h + 1, 1)[None, :]
+    past = np.where((back >= 0)[..., None], C[:, cols][np.maximum(back, 0)], np.nan)
+    signal = detector.sign_ * np.moveaxis(np.concatenate([past, future], axis=1), -1, -2)
+    samples = detector.first_strike_after(signal, h - 1).reshape(frames.size, -1)
+    return np.median(np.where(np.isnan(samples), float(horizon), samples), axis=1), samples
+
+
+def step_times(events):
+    """Mean frames from a foot strike to the next (the other foot's), by the side that struck.
+
+    Parameters
+    ----------
+    events : ndarray or list of ndarray
+        Labelled events (fields ``label``, ``context``, ``frame``) of the
+        training sequences.
+
+    Returns
+    -------
+    dict
+        Side to mean step time in frames; their sum is the mean stride time.
+    """
+    steps = {side: [] for side in SIDES}
+    for e in [events] if isinstance(events, np.ndarray) else events:
+        s = labelled_strikes(e)
+        for a, b in itertools.pairwise(s):
+            steps[a["context"]].append(b["frame"] - a["frame"])
+    if not all(steps.values()):
+        raise ValueError("need strikes of both feet, one after the other, to measure step times")
+    return {side: float(np.mean(v)) for side, v in steps.items()}
+
+
+def constant_cadence(strikes, frames, steps):
+    """Frames to the next foot strike at constant cadence, from the last strike known at each frame.
+
+    After a strike of one foot, the other foot strikes one mean step later
+    (``steps`` of that side) and the same foot one mean stride later, and so
+    on: the first of these after now is the prediction.
+
+    Parameters
+    ----------
+    strikes : ndarray of :data:`EVENT_DTYPE`
+        Strikes known so far (labelled, :func:`labelled_strikes`, or
+        detected, :meth:`StrikeDetector.detect`), each usable from its
+        ``known`` frame.
+    frames : array_like of int
+        The frames ("now") to predict from.
+    steps : dict
+        Side to mean step time (:func:`step_times`).
+
+    Returns
+    -------
+    ndarray, shape (n_frames,)
+        NaN where no strike is known yet.
+    """
+    frames = np.asarray(frames, float).ravel()
+    if strikes.size == 0:
+        return np.full(frames.size, np.nan)
+    order = np.argsort(strikes["known"], kind="stable")
+    known, when = strikes[order], strikes["known"][order]
+    # The latest strike (by its time) among those known at each frame.
+    latest = np.maximum.accumulate(known["frame"])
+    at = np.maximum.accumulate(np.where(known["frame"] >= latest, np.arange(known.size), 0))
+    k = np.searchsorted(when, frames, side="right") - 1
+    s = np.where(k >= 0, known["frame"][at[np.maximum(k, 0)]], np.nan)
+    side = known["context"][at[np.maximum(k, 0)]]
+    stride = sum(steps.values())
+    out = []
+    for start in (s, s + np.where(side == SIDES[0], steps[SIDES[0]], steps[SIDES[1]])):
+        periods = np.where(start > frames, 0.0, np.floor((frames - start) / stride) + 1)
+        out.append(start + periods * stride)
+    return np.minimum(*out) - frames
+
+
+def frames_to_next(strikes, frames):
+    """Frames from each of ``frames`` to the next strike strictly after it (NaN if none).
+
+    Parameters
+    ----------
+    strikes : ndarray of :data:`EVENT_DTYPE` (e.g. :func:`labelled_strikes`)
+    frames : array_like of int
+
+    Returns
+    -------
+    ndarray, shape (n_frames,)
+    """
+    s = np.sort(strikes["frame"])
+    frames = np.asarray(frames, float).ravel()
+    i = np.searchsorted(s, frames, side="right")
+    return np.where(i < s.size, s[np.minimum(i, s.size - 1)], np.nan) - frames
+
+
+def strike_errors(predictions, truth, frames, fps):
+    """Mean absolute error of predicted times to the next strike, in milliseconds.
+
+    Parameters
+    ----------
+    predictions : dict
+        Method name to predicted frames to the next strike, shape (n,).
+    truth : ndarray, shape (n,)
+        The labelled times (:func:`frames_to_next`); frames where it is NaN
+        are not scored.
+    frames : ndarray, shape (n,)
+        The frames predicted from (to count the distinct strikes targeted).
+    fps : float
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``method, mae_ms, n_events, n_frames``: ``n_events`` distinct
+        labelled strikes were targeted from ``n_frames`` frames (a method's
+        NaN predictions count as missing and are left out of its mean).
+    """
+    import pandas as pd
+
+    truth, frames = np.asarray(truth, float), np.asarray(frames, float)
+    rows = []
+    for method, pred in predictions.items():
+        ok = np.isfinite(truth) & np.isfinite(pred)
+        rows.append(dict(method=method, mae_ms=float(np.mean(np.abs(pred[ok] - truth[ok]))) * 1000.0 / fps,
+                         n_events=int(np.unique(frames[ok] + truth[ok]).size), n_frames=int(ok.sum())))
+    return pd.DataFrame(rows)

@@ -1,0 +1,593 @@
+"""Recognising behaviour: which movement is being performed (beyond the paper, measured).
+
+The paper closes by saying that both of its models "can be utilised for
+behaviour recognition"; it never measures it. Here the labelled test data
+judge it, in two ways.
+
+**Offline**, a whole segment at once. One model per movement (A, S, B; E1,
+E2, E3, S) is fitted on the training *blocks* of that movement (the runs of
+its label, :func:`segments`), all on the same prototypes. A held-out segment
+(a block, or one repetition of a movement) goes to the movement whose model
+gives it the highest likelihood (:class:`MovementModels`):
+
+* **prototype VLMM**: the mean smoothed log-likelihood per token,
+  (1/n) Σ_i log2 P(x_i | x_<i), of the segment's prototype sequence (equation
+  3) under each movement's VLMM, the segment predicted from its own start:
+  minus :meth:`vlmm.VLMM.log_loss` (Witten-Bell smoothing, so never -inf);
+* **HMM baseline**: hmmlearn's Gaussian HMM (diagonal covariances) on the
+  augmented vectors F (equation 2) projected onto their leading principal
+  axes over the training frames (:class:`Features`), the mean log-likelihood
+  per frame; its number of states is chosen per movement by held-out
+  likelihood within the training data (:func:`choose_hmm_states`).
+
+**Online**, at every frame from the frames up to it only:
+
+* **structured model**: the movement of the template that maximises
+  equation 13 (with the likelihood of equation 14) among the templates
+  leaving the last key seen (:meth:`vlmm.StructuredModel.beliefs`), each
+  template labelled by the movement most frames of its training instances
+  perform (:func:`vlmm.evaluation.template_labels`); undecided before the
+  first key (:func:`structured_online`);
+* **prototype VLMM**: the movement whose VLMM gives the last W settled tokens
+  the highest likelihood, Σ log2 P(x_i | everything observed before x_i), as
+  recognition mode reads a stream (:meth:`MovementModels.online`); W is chosen
+  by online accuracy on held-out training data (:func:`choose_window`).
+
+:func:`recognition_delays` measures how long after a movement change the
+recogniser first names the new movement. :func:`verdicts` calls the results
+by rules written down with this module, before the numbers were seen.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import NotFittedError, check_array, check_float, check_int, check_symbols
+from .behaviour import PrototypeVLMM
+from .data.datasets import Sequence
+from .data.routine import label_runs
+from .prediction import online_tokens
+
+BY = ("block", "repetition", "window")
+#: Method names as they appear in ``figures/fig12_recognition.csv``.
+METHODS = {"first": "prototype VLMM N=1 (first order)", "vlmm": "prototype VLMM N=5",
+           "hmm": "Gaussian HMM", "structured": "structured model, template posterior",
+           "window_first": "prototype VLMM N=1, recent tokens", "window": "prototype VLMM N=5, recent tokens"}
+MODES = {"block": "offline, block", "repetition": "offline, repetition", "window": "offline, 1 s",
+         "online": "online"}
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Frames ``start .. stop - 1`` of sequence ``sequence``, all performing movement ``label``."""
+    label: str
+    sequence: int
+    start: int
+    stop: int
+
+
+def _check_labelled(sequences, name="sequences"):
+    if isinstance(sequences, Sequence):
+        sequences = [sequences]
+    if not isinstance(sequences, (list, tuple)) or not sequences:
+        raise TypeError(f"{name} must be a non-empty list of labelled Sequence objects")
+    for i, s in enumerate(sequences):
+        if not isinstance(s, Sequence):
+            raise TypeError(f"{name}[{i}] must be a Sequence (with .C, .labels, .rep), got {type(s).__name__}")
+    return list(sequences)
+
+
+def segments(sequences, by="block", seconds=1.0):
+    """The movement segments of labelled sequences.
+
+    Parameters
+    ----------
+    sequences : list of Sequence
+    by : {"block", "repetition", "window"}
+        A block is a run of one label; a repetition a run of one (label,
+        rep); a window ``seconds`` of one block (consecutive, not
+        overlapping, from the block's start; a shorter remainder is left out).
+    seconds : float
+        The windows' length.
+
+    Returns
+    -------
+    list of Segment
+    """
+    sequences = _check_labelled(sequences)
+    if by not in BY:
+        raise ValueError(f"by must be one of {BY}, got {by!r}")
+    out = []
+    for i, s in enumerate(sequences):
+        key = np.char.add(s.labels.astype(str), np.char.mod("/%d", s.rep)) if by == "repetition" else s.labels
+        for a, b in zip(*label_runs(key)):
+            if by != "window":
+                out.append(Segment(str(s.labels[a]), i, int(a), int(b)))
+                continue
+            n = max(round(check_float(seconds, "seconds", minimum=1e-9) * s.fps), 1)
+            out.extend(Segment(str(s.labels[a]), i, int(w), int(w + n)) for w in range(a, b - n + 1, n))
+    return out
+
+
+def training_folds(sequences, n_folds=2):
+    """Folds of labelled training data, for choices made on training data only.
+
+    With at least ``n_folds`` sequences, sequence i is held out in fold
+    i mod ``n_folds``; with fewer (the silhouettes' single routine), every
+    block is cut into ``n_folds`` contiguous parts of equal length and part k
+    is held out in fold k, so every movement is in every fold.
+
+    Returns
+    -------
+    list of (fit, held) pairs
+        ``fit`` and ``held`` are lists of Sequence: the contiguous runs of frames
+        out of and in fold k.
+    """
+    sequences = _check_labelled(sequences)
+    n_folds = check_int(n_folds, "n_folds", minimum=2)
+    if len(sequences) >= n_folds:
+        fold = [np.full(len(s), i % n_folds) for i, s in enumerate(sequences)]
+    else:
+        fold = []
+        for s in sequences:
+            f = np.empty(len(s), dtype=np.int64)
+            for a, b in zip(*label_runs(s.labels)):
+                for k, part in enumerate(np.array_split(np.arange(a, b), n_folds)):
+                    f[part] = k
+            fold.append(f)
+
+    def runs(s, mask):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
+        return [Sequence(s.C[a:b], s.labels[a:b], s.rep[a:b], s.fps) for a, b in zip(edges[::2], edges[1::2])]
+
+    return [([r for s, f in zip(sequences, fold) for r in runs(s, f != k)],
+             [r for s, f in zip(sequences, fold) for r in runs(s, f == k)]) for k in range(n_folds)]
+
+
+# ----------------------------------------------------------------- models
+def token_log_probs(vlmm, tokens):
+    """log2 P(x_i | x_<i) of every token, smoothed (the terms of :meth:`vlmm.VLMM.log_loss`).
+
+    Parameters
+    ----------
+    vlmm : VLMM
+        Fitted.
+    tokens : array_like of int, shape (n,)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Their mean is ``-vlmm.log_loss(tokens)``.
+    """
+    return vlmm.log_probs(check_symbols(tokens, "tokens", vlmm.n_symbols))
+
+
+class Features:
+    """The HMM baseline's observations: augmented vectors F (equation 2) on their leading principal axes.
+
+    Diagonal Gaussians in the 78-128 dimensions of F, with a few hundred
+    training frames per movement, leave states empty and EM unstable; the
+    leading principal axes of F over all training frames (no labels used)
+    keep most of its variance.
+
+    Parameters
+    ----------
+    prototypes : Prototypes
+        Fitted; only their λ and derivative window are used (F as the prototypes see it).
+    n_components : int
+    """
+
+    def __init__(self, prototypes, n_components=10):
+        self.prototypes = prototypes
+        self.n_components = check_int(n_components, "n_components", minimum=1)
+
+    def fit(self, sequences):
+        """Principal axes of F over the frames of ``sequences`` (list of Sequence or (n, d) arrays)."""
+        from sklearn.decomposition import PCA
+        F = np.vstack([self.prototypes.augment(getattr(s, "C", s)) for s in sequences])
+        self.pca_ = PCA(self.n_components, svd_solver="full").fit(F)
+        return self
+
+    def transform(self, C):
+        """C, shape (n_frames, d), as observations, shape (n_frames, n_components)."""
+        return self.pca_.transform(self.prototypes.augment(check_array(C, "C", ndim=2)))
+
+
+class GaussianHMMModel:
+    """A Gaussian HMM of one movement (hmmlearn ``GaussianHMM``, diagonal covariances) on :class:`Features`.
+
+    Small Dirichlet priors on the start and transition probabilities and a
+    weak prior on the means keep EM defined when a state goes unused.
+
+    Parameters
+    ----------
+    n_states : int
+    features : Features
+        Fitted.
+    n_iter : int
+        EM iterations at most.
+    seed : int
+        hmmlearn's ``random_state`` (its k-means initialisation).
+    """
+
+    def __init__(self, n_states, features, n_iter=25, seed=0):
+        self.n_states = check_int(n_states, "n_states", minimum=1)
+        self.features = features
+        self.n_iter = check_int(n_iter, "n_iter", minimum=1)
+        self.seed = check_int(seed, "seed", minimum=0)
+
+    def fit(self, sequences):
+        """Fit by EM on a list of (n_frames, d) arrays (one movement's segments)."""
+        from hmmlearn.hmm import GaussianHMM
+        X = [self.features.transform(C) for C in sequences]
+        self.hmm_ = GaussianHMM(self.n_states, covariance_type="diag", n_iter=self.n_iter,
+                                random_state=self.seed, startprob_prior=1.01, transmat_prior=1.01,
+                                means_weight=1e-2)
+        self.hmm_.fit(np.vstack(X), [len(x) for x in X])
+        return self
+
+    def log_likelihood(self, C):
+        """Mean log-likelihood per frame of C, shape (n_frames, d), in nats."""
+        X = self.features.transform(C)
+        return float(self.hmm_.score(X)) / len(X)
+
+
+def log_likelihood(model, C):
+    """The offline score of a segment C, shape (n_frames, d), under one movement's model.
+
+    A :class:`~vlmm.PrototypeVLMM` gives the mean smoothed log2-likelihood per
+    token of C's prototype sequence; anything with a ``log_likelihood(C)``
+    method (:class:`GaussianHMMModel`) gives its own.
+    """
+    if isinstance(model, PrototypeVLMM):
+        return float(token_log_probs(model.vlmm_, model.prototype_sequence(C)[0]).mean())
+    if hasattr(model, "log_likelihood"):
+        return model.log_likelihood(C)
+    raise TypeError(f"cannot score with a {type(model).__name__}: give a PrototypeVLMM or a model with "
+                    "log_likelihood(C)")
+
+
+class MovementModels:
+    """One model per movement, each fitted on that movement's training blocks.
+
+    Parameters
+    ----------
+    make : callable
+        ``make(label)`` returns an unfitted model for movement ``label``: a
+        :class:`~vlmm.PrototypeVLMM` on fixed prototypes (the same for every
+        movement) or a :class:`GaussianHMMModel`.
+
+    Attributes (after fit)
+    ----------------------
+    movements_ : list of str
+        The movements, sorted.
+    models_ : dict of str to model
+
+    Examples
+    --------
+    >>> from vlmm import PrototypeVLMM, datasets, experiments       # doctest: +SKIP
+    >>> ds = datasets.load("silhouette"); protos = experiments.prototypes_for(ds)   # doctest: +SKIP
+    >>> make = lambda label: PrototypeVLMM(prototypes=protos, max_memory=5)   # doctest: +SKIP
+    >>> mm = MovementModels(make).fit(ds.train)                     # doctest: +SKIP
+    >>> mm.classify([ds.test[0].C[:150]])                           # doctest: +SKIP
+    array(['A'], dtype='<U1')
+    """
+
+    def __init__(self, make):
+        if not callable(make):
+            raise TypeError(f"make must be a callable make(label) -> model, got {type(make).__name__}")
+        self.make = make
+
+    def fit(self, sequences):
+        """Fit every movement's model on its blocks in ``sequences`` (list of labelled Sequence)."""
+        sequences = _check_labelled(sequences)
+        blocks = {}
+        for seg in segments(sequences, "block"):
+            blocks.setdefault(seg.label, []).append(sequences[seg.sequence].C[seg.start:seg.stop])
+        self.movements_ = sorted(blocks)
+        self.models_ = {label: self.make(label).fit(blocks[label]) for label in self.movements_}
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "models_"):
+            raise NotFittedError("these MovementModels are not fitted yet: call fit(sequences) first")
+
+    def log_likelihoods(self, C):
+        """:func:`log_likelihood` of C under every movement's model, shape (n_movements,)."""
+        self._check_fitted()
+        return np.array([log_likelihood(self.models_[label], C) for label in self.movements_])
+
+    def classify(self, segments_C):
+        """The most likely movement of each segment (a list of (n_frames, d) arrays), as an array of str."""
+        self._check_fitted()
+        if isinstance(segments_C, np.ndarray):
+            raise TypeError("give a list of segments (each an (n_frames, d) array), not one array")
+        scores = np.array([self.log_likelihoods(C) for C in segments_C])
+        return np.array(self.movements_)[np.argmax(scores, axis=1)]
+
+    def classify_segments(self, sequences, by="block", seconds=1.0):
+        """Classify every segment of labelled sequences (:func:`segments`).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per :class:`Segment`: ``sequence, start, stop, label,
+            predicted`` and ``margin``, the performed movement's score minus
+            the best other movement's (positive when it is recognised; in the
+            models' unit: bits per token for VLMMs, nats per frame for HMMs).
+        """
+        import pandas as pd
+        sequences = _check_labelled(sequences)
+        self._check_fitted()
+        segs = segments(sequences, by, seconds)
+        scores = np.array([self.log_likelihoods(sequences[s.sequence].C[s.start:s.stop]) for s in segs])
+        labels = np.array([s.label for s in segs])
+        own = np.array(self.movements_)[None, :] == labels[:, None]
+        if not own.any(axis=1).all():
+            unknown = sorted(set(labels) - set(self.movements_))
+            raise ValueError(f"the test data hold movements without a model: {unknown}")
+        margin = scores[own] - np.where(own, -np.inf, scores).max(axis=1)
+        return pd.DataFrame(dict(sequence=[s.sequence for s in segs], start=[s.start for s in segs],
+                                 stop=[s.stop for s in segs], label=labels,
+                                 predicted=np.array(self.movements_)[np.argmax(scores, axis=1)], margin=margin))
+
+    def online_scores(self, C, window):
+        """Σ log2 P of the last ``window`` settled tokens under each movement's VLMM, at every frame of C.
+
+        At frame t the settled tokens are those an online system knows then
+        (:func:`vlmm.prediction.online_tokens`); each token is scored given
+        everything observed before it.
+
+        Parameters
+        ----------
+        C : ndarray, shape (n_frames, d)
+        window : int
+            W, in tokens.
+
+        Returns
+        -------
+        ndarray, shape (n_frames, n_movements)
+            NaN before the first settled token and before a full derivative window.
+        """
+        self._check_fitted()
+        window = check_int(window, "window", minimum=1)
+        models = [self.models_[label] for label in self.movements_]
+        if not all(isinstance(m, PrototypeVLMM) for m in models):
+            raise TypeError("online scores need a PrototypeVLMM per movement")
+        protos = models[0].prototypes_
+        if any(not np.array_equal(m.prototypes_.vectors, protos.vectors) for m in models):
+            raise ValueError("online scores need every movement's VLMM on the same prototypes")
+        C = models[0].check_sequence(C)
+        online = online_tokens(protos, C)
+        logp = np.stack([token_log_probs(m.vlmm_, online.tokens) for m in models])
+        total = np.concatenate([np.zeros((len(models), 1)), np.cumsum(logp, axis=1)], axis=1)
+        known = online.settled_index() + 1          # settled tokens at each frame
+        scores = (total[:, known] - total[:, np.maximum(known - window, 0)]).T
+        scores[(known == 0) | ~online.valid] = np.nan
+        return scores
+
+    def online(self, C, window):
+        """The movement named at every frame of C by the last ``window`` tokens ('' where undecided)."""
+        scores = self.online_scores(C, window)
+        decided = np.isfinite(scores[:, 0])
+        out = np.full(len(scores), "", dtype=object)
+        out[decided] = np.array(self.movements_)[np.argmax(scores[decided], axis=1)]
+        return out.astype(str)
+
+
+# ---------------------------------------------------------- choices on training data
+def choose_window(make, sequences, windows=(4, 8, 16, 32), n_folds=2):
+    """W for online VLMM recognition: the best online frame accuracy on held-out training data.
+
+    Parameters
+    ----------
+    make : callable
+        As for :class:`MovementModels` (PrototypeVLMMs on fixed prototypes).
+    sequences : list of Sequence
+        Labelled training sequences, split by :func:`training_folds`.
+    windows : sequence of int
+    n_folds : int
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        ``window, accuracy`` (pooled over the folds' held-out frames that are decided or not).
+    chosen : int
+        The most accurate window; the shortest among equals (it reacts soonest).
+    """
+    import pandas as pd
+    windows = [check_int(w, "windows[i]", minimum=1) for w in windows]
+    hits, count = np.zeros(len(windows)), 0
+    for fit, held in training_folds(sequences, n_folds):
+        mm = MovementModels(make).fit(fit)
+        for s in held:
+            valid = online_tokens(mm.models_[mm.movements_[0]].prototypes_, s.C).valid
+            count += int(valid.sum())
+            for i, w in enumerate(windows):
+                hits[i] += int(np.sum(mm.online(s.C, w)[valid] == s.labels[valid]))
+    table = pd.DataFrame(dict(window=windows, accuracy=hits / count))
+    return table, int(table["window"].iloc[int(np.argmax(table["accuracy"].to_numpy()))])
+
+
+def choose_hmm_states(features, sequences, candidates=(1, 2, 4, 8), n_folds=2, n_iter=25, seed=0):
+    """The number of HMM states of each movement, by held-out log-likelihood within the training data.
+
+    Parameters
+    ----------
+    features : Features
+        Fitted on the training sequences.
+    sequences : list of Sequence
+        Labelled training sequences, split by :func:`training_folds`.
+    candidates : sequence of int
+    n_folds, n_iter, seed
+        Folds; EM iterations and seed of :class:`GaussianHMMModel`.
+
+    Returns
+    -------
+    table : pandas.DataFrame
+        ``movement, n_states, heldout`` (mean held-out log-likelihood per frame, nats).
+    chosen : dict of str to int
+    """
+    import pandas as pd
+    candidates = [check_int(k, "candidates[i]", minimum=1) for k in candidates]
+    total = {}
+    for fit, held in training_folds(sequences, n_folds):
+        for k in candidates:
+            mm = MovementModels(lambda label, k=k: GaussianHMMModel(k, features, n_iter, seed)).fit(fit)
+            for seg in segments(held, "block"):
+                X = features.transform(held[seg.sequence].C[seg.start:seg.stop])
+                ll, n = total.get((seg.label, k), (0.0, 0))
+                total[(seg.label, k)] = (ll + float(mm.models_[seg.label].hmm_.score(X)), n + len(X))
+    table = pd.DataFrame([dict(movement=m, n_states=k, heldout=ll / n) for (m, k), (ll, n) in sorted(total.items())])
+    best = table.loc[table.groupby("movement")["heldout"].idxmax()]
+    return table, {str(r.movement): int(r.n_states) for r in best.itertuples()}
+
+
+# ------------------------------------------------------------------ online, structured
+def structured_online(model, template_labels, C):
+    """The movement of the most probable template (equations 13-14) at every frame of C.
+
+    Parameters
+    ----------
+    model : StructuredModel
+        Fitted.
+    template_labels : dict of (i, j) to list of str
+        :func:`vlmm.evaluation.template_labels` of the model on its training sequences.
+    C : ndarray, shape (n_frames, d)
+
+    Returns
+    -------
+    ndarray of str, shape (n_frames,)
+        '' before the first key and before a full derivative window.
+    """
+    b = model.beliefs(C)
+    width = b.posterior.shape[1]
+    table = np.full((len(model.keys_), width), "", dtype=object)
+    for g in range(len(model.keys_)):
+        for c, (ij, l, _) in enumerate(model.templates_from(g)):
+            table[g, c] = template_labels[ij][l]
+    out = np.full(model.check_sequence(C).shape[0], "", dtype=object)
+    decided = (b.key >= 0) & (b.posterior.sum(axis=1) > 0)
+    out[b.frame[decided]] = table[b.key[decided], np.argmax(b.posterior[decided], axis=1)]
+    return out.astype(str)
+
+
+# ------------------------------------------------------------------------- scoring
+def recognition_delays(predicted, labels, fps):
+    """Seconds from each movement change until the recogniser first names the new movement.
+
+    Parameters
+    ----------
+    predicted, labels : array_like of str, shape (n_frames,)
+        What was recognised and what was performed, per frame.
+    fps : float
+
+    Returns
+    -------
+    ndarray, shape (n_changes,)
+        One value per change of label (the start of every block but the
+        first); NaN where the new movement is not named before it ends.
+    """
+    predicted, labels = np.asarray(predicted), np.asarray(labels)
+    if predicted.shape != labels.shape or predicted.ndim != 1:
+        raise ValueError(f"predicted and labels must be 1-D of one length, got shapes {predicted.shape} "
+                         f"and {labels.shape}")
+    if not fps > 0:
+        raise ValueError(f"fps must be positive, got {fps}")
+    out = []
+    for a, b in zip(*[e[1:] for e in label_runs(labels)]):
+        hit = np.flatnonzero(predicted[a:b] == labels[a])
+        out.append(hit[0] / fps if hit.size else np.nan)
+    return np.array(out)
+
+
+def score_online(predicted, sequences, first_frame=0):
+    """Online accuracy and delays over test sequences.
+
+    Parameters
+    ----------
+    predicted : list of array of str
+        The movement named at every frame of each sequence ('' undecided, which counts as wrong).
+    sequences : list of Sequence
+        The labelled test sequences.
+    first_frame : int
+        Frames before it are not scored (before a full derivative window no recogniser can decide).
+
+    Returns
+    -------
+    accuracy : float
+        Share of scored frames whose movement is named correctly.
+    n : int
+        Scored frames.
+    delays : ndarray
+        :func:`recognition_delays` of every movement change, all sequences.
+    """
+    sequences = _check_labelled(sequences)
+    if len(predicted) != len(sequences):
+        raise ValueError(f"give one prediction per sequence: {len(predicted)} for {len(sequences)}")
+    first_frame = check_int(first_frame, "first_frame", minimum=0)
+    hits = sum(int(np.sum(np.asarray(p)[first_frame:] == s.labels[first_frame:])) for p, s in zip(predicted, sequences))
+    n = sum(max(len(s) - first_frame, 0) for s in sequences)
+    delays = np.concatenate([recognition_delays(p, s.labels, s.fps) for p, s in zip(predicted, sequences)])
+    return hits / n, n, delays
+
+
+def confusion(frame):
+    """Counts of (true label, predicted label) from a table with ``label`` and ``predicted`` columns."""
+    import pandas as pd
+    return pd.crosstab(frame["label"], frame["predicted"]).rename_axis(index="performed", columns="recognised")
+
+
+# --------------------------------------------------------------------------- rules
+OFFLINE_LEVEL = 0.9
+ONLINE_LEVEL = 0.8
+#: The rules for the paper-versus-replication table's "beyond the paper" rows,
+#: fixed with this module before the numbers were seen.
+RULES = {
+    "recognition_offline": f"the prototype VLMM (N = 5) names the movement of at least {OFFLINE_LEVEL:.0%} of "
+                           "held-out repetitions on every data set",
+    "recognition_vs_baselines": "the prototype VLMM's (N = 5) accuracy on held-out repetitions is above the "
+                                "first-order model's and the HMM's on every data set",
+    "recognition_online": f"the structured model's template posterior and the VLMM's recent likelihood each "
+                          f"name the movement at {ONLINE_LEVEL:.0%} or more of the test frames on every data set",
+}
+
+
+def verdicts(table):
+    """The recognition rules (:data:`RULES`) called on ``figures/fig12_recognition.csv``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``dataset, method, mode, accuracy, n`` with the method names of :data:`METHODS`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``rule, text, values, verdict`` ("holds" or "fails"); ``values`` quotes
+        the accuracies the verdict rests on.
+    """
+    import pandas as pd
+    missing = {"dataset", "method", "mode", "accuracy", "n"} - set(table.columns)
+    if missing:
+        raise ValueError(f"table lacks columns {sorted(missing)}")
+
+    def acc(dataset, method, mode):
+        rows = table[(table.dataset == dataset) & (table.method == METHODS[method]) & (table["mode"] == MODES[mode])]
+        if len(rows) != 1:
+            raise ValueError(f"table needs one row for {dataset}, {METHODS[method]}, {MODES[mode]}; got {len(rows)}")
+        return float(rows.accuracy.iloc[0])
+
+    names = list(dict.fromkeys(table.dataset))
+    rows = []
+    vals = {d: acc(d, "vlmm", "repetition") for d in names}
+    rows.append(("recognition_offline", all(v >= OFFLINE_LEVEL for v in vals.values()),
+                 "; ".join(f"{d} {v:.3f}" for d, v in vals.items())))
+    cmp = {d: (acc(d, "vlmm", "repetition"), acc(d, "first", "repetition"), acc(d, "hmm", "repetition"))
+           for d in names}
+    rows.append(("recognition_vs_baselines", all(v > f and v > h for v, f, h in cmp.values()),
+                 "; ".join(f"{d} VLMM {v:.3f}, first order {f:.3f}, HMM {h:.3f}" for d, (v, f, h) in cmp.items())))
+    on = {d: (acc(d, "structured", "online"), acc(d, "window", "online")) for d in names}
+    rows.append(("recognition_online", all(min(v) >= ONLINE_LEVEL for v in on.values()),
+                 "; ".join(f"{d} structured {s:.3f}, VLMM window {w:.3f}" for d, (s, w) in on.items())))
+    return pd.DataFrame([dict(rule=r, text=RULES[r], values=v, verdict="holds" if ok else "fails")
+                         for r, ok, v in rows])
