@@ -2,10 +2,11 @@
 
 Each notebook is executed on its own (one after another, into a scratch copy,
 its figures into a scratch folder), as a student rerunning a chapter would:
-the classroom target is 30 s. Then, in this tree, ``touch`` the library so
+the classroom target is 30 s. (Its prototypes may come from the cache of
+``experiments.prototypes_for``, as they would for the student.) Then, in this tree, ``touch`` the library so
 ``make figures`` redoes everything (target 120 s), ``make figures`` again
 (nothing to do; target 3 s) and ``make test`` with .venv present (target
-180 s). After the rebuild ``git status`` must be unchanged: the same seeds
+180 s). The full rebuild starts with no cached prototypes, as a fresh clone. After the rebuild ``git status`` must be unchanged: the same seeds
 give byte-identical data, notebooks and figures.
 
 Writes ``bench/timings.md`` (the README's timings table) and
@@ -57,6 +58,9 @@ def main():
             print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
     before = git_status()
     make = ["make", "--no-print-directory"]
+    # As a fresh clone would: no prototypes cached from earlier runs (.cache/prototypes).
+    import shutil
+    shutil.rmtree(ROOT / ".cache" / "prototypes", ignore_errors=True)
     for path in list((ROOT / "vlmm").rglob("*.py")):
         path.touch()
     t_full = timed(make + ["figures"], env=ENV)

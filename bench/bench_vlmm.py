@@ -171,6 +171,17 @@ def main():
             lines.append(f"| {name} | vlmc (BCT) | {theirs['n_states']} | {theirs['seconds']:.2f} | "
                          f"{theirs['peak_mb']:.0f} | {theirs['increment_mb']:.0f} | 1 |")
         print(lines[-1], flush=True)
+    # The budgets of the speed issue, from the rows above (same run).
+    budgets = [("fit time, alphabet 10, 1M tokens, N=5: vlmm / vlmc", "alphabet 10, 1M tokens, N=5", "seconds", 0.5),
+               ("peak RSS of the fitting process, the same case: vlmm / vlmc", "alphabet 10, 1M tokens, N=5",
+                "peak_mb", 1.5),
+               ("fit time, alphabet 70, 300k tokens, N=20: vlmm / vlmc", "alphabet 70, 300k tokens, N=20",
+                "seconds", 0.1)]
+    lines += ["", "| budget | ratio | at most | met |", "|---|---|---|---|"]
+    for label, case, key, limit in budgets:
+        mine, theirs = speed[case]
+        ratio = mine[key] / theirs[key]
+        lines.append(f"| {label} | {ratio:.3f} | {limit:g} | {'yes' if ratio <= limit else '**no**'} |")
 
     # ---- log-loss against the source --------------------------------------
     path = tmp / "entropy.npz"

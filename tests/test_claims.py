@@ -26,9 +26,10 @@ def _table(values, claim="fig10_structured_vs_prototype", dataset="silhouette", 
 
 def test_verdicts_from_replicates():
     # Every replicate below 1 and the interval too: holds.
-    row = claims.summarise(_table([0.8, 0.85, 0.9, 0.95, 0.97])).iloc[0]
+    values = [0.8, 0.85, 0.9, 0.95, 0.97]
+    row = claims.summarise(_table(values)).iloc[0]
     assert (row.verdict, row.n_holding, row.n_replicates) == ("holds", 5, 5)
-    assert row.value == pytest.approx(0.9) and row.ci_high == pytest.approx(np.percentile([0.8, 0.85, 0.9, 0.95, 0.97], 97.5))
+    assert row.value == pytest.approx(0.9) and row.ci_high == pytest.approx(np.percentile(values, 97.5))
     # Some above 1: mixed; all above: fails.
     assert claims.summarise(_table([0.8, 0.9, 1.1])).iloc[0].verdict == "mixed"
     assert claims.summarise(_table([1.05, 1.2])).iloc[0].verdict == "fails"

@@ -23,10 +23,11 @@ interval lies on the rule's side of the threshold (for ratios: below 1; for
 in none, and ``mixed`` otherwise.
 
 Replicates are cheaper than the headline figures in one place only, the
-Monte Carlo: ``n_samples`` continuations from every ``every``-th frame
-instead of 50 from every frame. :func:`monte_carlo_spread` measures how much
-of the interval that noise explains. Prototypes use one k-means restart
-instead of five (their seed varies between replicates anyway).
+Monte Carlo: 5 continuations from every third frame instead of 50 from
+every frame. :func:`monte_carlo_spread` measures how much of the interval
+that noise explains (well under 1% of its variance when this was set).
+Prototypes use one k-means restart instead of five (their seed varies
+between replicates anyway).
 """
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -130,9 +131,9 @@ VARIANTS = {
 #: M_k's memory in Figure 10 (the paper's) and the N values of Figure 9.
 STRUCTURED_N = {"silhouette": 6, "markers": 4}
 SYNTHESIS_N = {"silhouette": (1, 4, 8), "markers": (1, 2, 4)}
-REPLICATE_SAMPLES = 10
-REPLICATE_EVERY = 2
-SYNTHESIS_SAMPLES = 30
+REPLICATE_SAMPLES = 5
+REPLICATE_EVERY = 3
+SYNTHESIS_SAMPLES = 20
 #: Frames per synthetic routine for Figure 9: the paper's 700 at 25 fps (28 s); 26 s at 50 fps, one routine.
 SYNTHESIS_FRAMES = {"silhouette": 700, "markers": 1300}
 SEED = 20011
@@ -170,7 +171,7 @@ def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLI
     data_seed, proto_seed, mc_seed, syn_seed = replicate_seeds(name, r)
     ds = datasets.synthesise(name, data_seed, variability)
     s = experiments.SETTINGS[name]
-    protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1)
+    protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)
     out = {}
     errors = {}
 
@@ -186,19 +187,21 @@ def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLI
         for k in ("n_states", "n_contexts", "n_leaves"):
             out[f"prototype_N{N}_{k}"] = float(getattr(m.vlmm_, k))
     base = errors[5]
+    paper_model = None
     for variant in VARIANTS:
         m = structured(variant, protos, dataset=name).fit(ds.train)
+        paper_model = m if variant == "paper" else paper_model
         e = score(m)
         out[f"fig10_structured_vs_prototype/{variant}"] = e.overall / base.overall
         out[f"fig10_share_of_horizons_better/{variant}"] = float(np.mean(e.mean < base.mean))
         out[f"keys/{variant}"] = float(len(m.keys_))
         out[f"structured_N/{variant}"] = float(m.max_memory_)
+    # Keys and templates do not depend on M_k's memory: one fit, M_k refitted per N.
     for N in experiments.SETTINGS[name].structured_N:
-        m = structured("paper", protos, max_memory=N).fit(ds.train)
-        out[f"structured_N{N}_n_states"] = float(m.key_model_.n_states)
+        out[f"structured_N{N}_n_states"] = float(paper_model.with_max_memory(N).key_model_.n_states)
     if synthesis:
         for N in SYNTHESIS_N[name]:
-            m = structured("paper", protos, max_memory=N).fit(ds.train)
+            m = paper_model.with_max_memory(N)
             order = evaluation.synthesis_order(m, ds.train, ds.routine["train"], n_samples=n_synthesis,
                                                n_frames=SYNTHESIS_FRAMES[name], seed=syn_seed)
             out[f"fig9_order_N{N}/paper"] = min(order["grammar"], order["order"])
@@ -279,7 +282,7 @@ def monte_carlo_spread(name, r=0, n_repeats=5, n_samples=REPLICATE_SAMPLES, ever
     data_seed, proto_seed, mc_seed, _ = replicate_seeds(name, r)
     ds = datasets.synthesise(name, data_seed)
     s = experiments.SETTINGS[name]
-    protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1)
+    protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)
     vlmm = PrototypeVLMM(prototypes=protos, max_memory=5, epsilon=paper.EPSILON).fit(ds.train)
     sm = structured("paper", protos, dataset=name).fit(ds.train)
     ratios = []
@@ -292,7 +295,27 @@ def monte_carlo_spread(name, r=0, n_repeats=5, n_samples=REPLICATE_SAMPLES, ever
 
 
 #: The files ``python -m vlmm.claims`` writes into ``figures/`` (no notebook writes them).
-OUTPUTS = ("claims.csv", "replicates.csv", "regularity.csv")
+OUTPUTS = ("claims.csv", "replicates.csv", "regularity.csv", "monte_carlo.csv")
+
+
+def monte_carlo_table(per_replicate, names=datasets.NAMES):
+    """:func:`monte_carlo_spread` of replicate 0 beside the spread over replicates, per data set.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``dataset, monte_carlo_sd, replicate_sd, share_of_variance_from_monte_carlo``
+        for the paper's Figure 10 ratio.
+    """
+    import pandas as pd
+    rows = []
+    for name in names:
+        mc = monte_carlo_spread(name)
+        over = per_replicate[(per_replicate.dataset == name)
+                             & (per_replicate.statistic == "fig10_structured_vs_prototype/paper")]["value"]
+        rows.append(dict(dataset=name, monte_carlo_sd=mc["sd"], replicate_sd=float(over.std(ddof=1)),
+                         share_of_variance_from_monte_carlo=mc["sd"] ** 2 / float(over.var(ddof=1))))
+    return pd.DataFrame(rows)
 
 
 # ------------------------------------------------------ the regularity control
@@ -300,8 +323,11 @@ OUTPUTS = ("claims.csv", "replicates.csv", "regularity.csv")
 LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
-def regularity(names=datasets.NAMES, levels=LEVELS, r=0, n_jobs=None, **kwargs):
+def regularity(names=datasets.NAMES, levels=LEVELS, r=0, n_jobs=None, per_replicate=None, **kwargs):
     """The pipeline at each level of performer variability (replicate r's seeds at every level).
+
+    ``per_replicate`` (:func:`run`'s table) supplies the default level (1)
+    from replicate r instead of computing it again.
 
     Returns
     -------
@@ -311,15 +337,24 @@ def regularity(names=datasets.NAMES, levels=LEVELS, r=0, n_jobs=None, **kwargs):
     import os
 
     import pandas as pd
-    jobs = [(name, r, dict(kwargs, variability=v, synthesis=False)) for name in names for v in levels]
+    reuse = per_replicate is not None and 1.0 in levels
+    jobs = [(name, r, dict(kwargs, variability=v, synthesis=False)) for name in names for v in levels
+            if not (reuse and v == 1.0)]
     n_jobs = os.cpu_count() if n_jobs is None else n_jobs
     if n_jobs > 1:
         with ProcessPoolExecutor(n_jobs) as pool:
             results = list(pool.map(_replicate_job, jobs))
     else:
         results = [_replicate_job(job) for job in jobs]
-    return pd.DataFrame([dict(dataset=name, variability=kw["variability"], statistic=k, value=v)
-                         for (name, _, kw), stats in results for k, v in stats.items()])
+    table = pd.DataFrame([dict(dataset=name, variability=kw["variability"], statistic=k, value=v)
+                          for (name, _, kw), stats in results for k, v in stats.items()])
+    if reuse:
+        default = per_replicate[(per_replicate.replicate == r) & per_replicate.dataset.isin(names)
+                                & ~per_replicate.statistic.str.startswith("fig9")]
+        table = pd.concat([table, default.drop(columns="replicate").assign(variability=1.0)])
+        table = table.sort_values(["dataset", "variability"], kind="stable", key=lambda c: c.map(
+            {n: i for i, n in enumerate(names)}) if c.name == "dataset" else c).reset_index(drop=True)
+    return table
 
 
 def calibrated_level(table):
@@ -349,7 +384,8 @@ def main(argv=None):
     """``python -m vlmm.claims`` (run by ``make figures``): the replicate study and the regularity control.
 
     Writes ``claims.csv`` (the verdicts), ``replicates.csv`` (every statistic
-    of every replicate) and ``regularity.csv`` into ``figures/``.
+    of every replicate), ``regularity.csv`` and ``monte_carlo.csv`` (the
+    check of :func:`monte_carlo_spread`) into ``figures/``.
     """
     import argparse
     import time
@@ -364,7 +400,8 @@ def main(argv=None):
     per_replicate = run(n_replicates=args.replicates, n_jobs=args.jobs)
     _io.write_csv(FIGURES / "replicates.csv", per_replicate)
     _io.write_csv(FIGURES / "claims.csv", summarise(per_replicate))
-    _io.write_csv(FIGURES / "regularity.csv", regularity(n_jobs=args.jobs))
+    _io.write_csv(FIGURES / "regularity.csv", regularity(n_jobs=args.jobs, per_replicate=per_replicate))
+    _io.write_csv(FIGURES / "monte_carlo.csv", monte_carlo_table(per_replicate))
     print(f"claims: {args.replicates} replicates of each data set and the regularity control "
           f"in {time.perf_counter() - t0:.0f} s")
     return 0

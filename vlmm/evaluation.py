@@ -183,10 +183,10 @@ def movement_blocks(knots, labels, per_repetition):
         (movement, repetitions) per block, in order.
     """
     blocks = []
-    for i, j, l in knots.templates:
-        if l < 0:
+    for i, j, which in knots.templates:
+        if which < 0:
             continue
-        lab = labels[(int(i), int(j))][int(l)]
+        lab = labels[(int(i), int(j))][int(which)]
         if blocks and blocks[-1][0] == lab:
             blocks[-1][1] += 1
         else:

@@ -5,6 +5,7 @@ window, horizon, seeds) so every notebook makes the same prototypes and token
 sequences from the same data.
 """
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -37,14 +38,48 @@ SETTINGS = {
 }
 
 
-def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=None, seed=None, n_init=5):
-    """Prototypes of a data set's training sequences, seeded by its setting (or ``seed``)."""
+def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=None, seed=None, n_init=5,
+                   cache=True):
+    """Prototypes of a data set's training sequences, seeded by its setting (or ``seed``).
+
+    Many notebooks make the same prototypes. With ``cache`` the result is
+    kept in ``.cache/prototypes/`` (``paths.CACHE``) under a hash of
+    everything it depends on: the training data, the settings, the seed and
+    the source of the modules and the versions of the libraries that compute
+    it; a changed input is a new key, so the cache can only ever return what
+    a fresh computation would.
+    """
     s = SETTINGS[dataset.name] if setting is None else setting
     protos = Prototypes(s.n_prototypes if n_prototypes is None else n_prototypes,
                         lam=s.lam if lam is None else lam,
                         window=s.window if window is None else window,
                         rng=np.random.default_rng(s.seed if seed is None else seed), n_init=n_init)
-    return protos.fit([protos.augment(seq.C) for seq in dataset.train])
+    if not cache:
+        return protos.fit([protos.augment(seq.C) for seq in dataset.train])
+    import hashlib
+    import json
+
+    import numpy
+    import scipy
+    import sklearn
+
+    from . import _io, configuration, paths, prototypes
+    h = hashlib.sha256()
+    for seq in dataset.train:
+        h.update(np.ascontiguousarray(seq.C, dtype=float).tobytes())
+    h.update(repr((protos.n_prototypes, protos.lam, protos.window, s.seed if seed is None else seed, n_init,
+                   numpy.__version__, scipy.__version__, sklearn.__version__)).encode())
+    for module in (prototypes, configuration):
+        h.update(Path(module.__file__).read_bytes())
+    path = paths.CACHE / "prototypes" / f"{h.hexdigest()[:32]}.json"
+    if path.exists():
+        try:
+            return Prototypes.from_dict(json.loads(path.read_text()))
+        except (ValueError, KeyError):
+            pass  # a damaged entry is recomputed and replaced
+    protos.fit([protos.augment(seq.C) for seq in dataset.train])
+    _io.write_json(path, protos.to_dict())
+    return protos
 
 
 def token_sequences(protos, sequences):

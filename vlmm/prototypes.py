@@ -11,7 +11,6 @@ objective, deterministic given the seed. On our data it reached a lower
 distortion than the hand-written k-means it replaced, in half the time.
 """
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ._checks import NotFittedError, check_array, check_float, check_int, check_rng, check_window
 from .configuration import augment, split
@@ -85,8 +84,12 @@ class Prototypes:
         km = KMeans(self.n_prototypes, init="k-means++", n_init=self.n_init, max_iter=self.max_iter, tol=0.0,
                     random_state=int(self.rng.integers(2**31))).fit(X)
         self.vectors, self.distortion = km.cluster_centers_.astype(float), float(km.inertia_)
-        self._tree = cKDTree(self.vectors)
+        self._index()
         return self
+
+    def _index(self):
+        self._half_norms = 0.5 * np.einsum("ij,ij->i", self.vectors, self.vectors)
+        self._scale = float(np.max(self._half_norms)) if self.vectors.size else 1.0
 
     @classmethod
     def from_vectors(cls, vectors, lam, window=None):
@@ -96,14 +99,15 @@ class Prototypes:
             raise ValueError(f"vectors must have shape (n_prototypes, 2 d), got {vectors.shape}")
         out = cls(vectors.shape[0], lam=lam, window=window)
         out.vectors, out.distortion = vectors.copy(), float("nan")
-        out._tree = cKDTree(out.vectors)
+        out._index()
         return out
 
     def to_dict(self):
         """JSON-ready data: the vectors (exact, as JSON floats), λ and the window."""
         self._check_fitted()
         return {"format": FORMAT, "version": VERSION, "lam": self.lam, "window": self.window,
-                "vectors": self.vectors.tolist()}
+                "vectors": self.vectors.tolist(),
+                "distortion": None if np.isnan(self.distortion) else self.distortion}
 
     @classmethod
     def from_dict(cls, data, source="prototype data"):
@@ -111,7 +115,10 @@ class Prototypes:
         if not isinstance(data, dict) or data.get("format") != FORMAT or data.get("version") != VERSION:
             raise ValueError(f"{source} is not {FORMAT!r} version {VERSION}")
         try:
-            return cls.from_vectors(data["vectors"], data["lam"], data["window"])
+            out = cls.from_vectors(data["vectors"], data["lam"], data["window"])
+            if data.get("distortion") is not None:
+                out.distortion = check_float(data["distortion"], "distortion", minimum=0.0)
+            return out
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{source} is not valid prototype data: {exc}") from None
 
@@ -132,7 +139,20 @@ class Prototypes:
         """
         self._check_fitted()
         F = check_array(F, "F", ndim=2, shape=(None, self.vectors.shape[1]))
-        return self._tree.query(F)[1].astype(np.int64)
+        # In 60-130 dimensions a brute-force search beats a KD-tree: |f - p|² = |f|² - 2 f·p + |p|², one
+        # matrix product per chunk (|f|² is the same for every p). Near-ties (within rounding) are checked
+        # exactly, so the result is the nearest prototype as a direct distance computation finds it.
+        out = np.empty(F.shape[0], dtype=np.int64)
+        for lo in range(0, F.shape[0], 4096):
+            part = F[lo:lo + 4096]
+            score = self._half_norms - part @ self.vectors.T
+            best = np.argmin(score, axis=1)
+            second = np.partition(score, 1, axis=1)[:, 1] if score.shape[1] > 1 else np.full(part.shape[0], np.inf)
+            close = np.flatnonzero(second - score[np.arange(best.size), best] < 1e-9 * (1 + self._scale))
+            for i in close:
+                best[i] = np.argmin(np.sum((self.vectors - part[i]) ** 2, axis=1))
+            out[lo:lo + 4096] = best
+        return out
 
     def _split(self):
         self._check_fitted()

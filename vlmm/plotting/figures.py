@@ -268,12 +268,15 @@ def contour_strip(ax, C, every=2, per_row=25, spacing=(0.42, 0.8), color="0.2", 
     ``i // per_row``, column ``i % per_row``. ``labels`` (one per frame, e.g.
     the movement) colours each contour.
     """
+    from matplotlib.collections import PolyCollection
     frames = np.arange(0, len(C), every)
-    for k, f in enumerate(frames):
-        row, col = divmod(k, per_row)
-        c = color if labels is None else MOVEMENT_COLOURS.get(str(labels[f]), color)
-        silhouette(ax, np.asarray(C[f]).reshape(-1, 2) - 0.5, color=c,
-                   offset=(col * spacing[0], row * spacing[1]))
+    row, col = np.divmod(np.arange(frames.size), per_row)
+    control = np.asarray(C, float)[frames].reshape(frames.size, -1, 2) - 0.5
+    # Every contour at once (the basis is the same for all), drawn as one collection.
+    basis = tracking.closed_bspline_basis(np.arange(160) / 160, control.shape[1])
+    curves = np.einsum("sk,fkd->fsd", basis, control) + np.column_stack([col * spacing[0], row * spacing[1]])[:, None]
+    colours = [color if labels is None else MOVEMENT_COLOURS.get(str(labels[f]), color) for f in frames]
+    ax.add_collection(PolyCollection(curves, facecolors=colours, edgecolors="none"))
     rows = (len(frames) - 1) // per_row + 1
     ax.set_xlim(-0.4, per_row * spacing[0])
     ax.set_ylim(rows * spacing[1] - 0.4, -0.45)
