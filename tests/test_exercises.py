@@ -1,0 +1,69 @@
+"""The course material: every chapter's exercises, their checked solutions, and the sliders' stored output.
+
+Running the solutions is strict nbval's job (they are notebooks like the
+chapters); these tests check, without a kernel, that the material is wired
+together: each chapter 00-06 and 09 ends with its exercises and links its solution
+notebook, each solution checks its answers with asserts on computed values
+and has stored outputs for nbval to compare, and none of them stores a widget
+(whose repr and model id change from run to run).
+"""
+import re
+
+import nbformat
+import pytest
+
+from vlmm.paths import ROOT
+
+NOTEBOOKS = ROOT / "notebooks"
+CHAPTERS = sorted([*NOTEBOOKS.glob("0[0-6]-*.ipynb"), *NOTEBOOKS.glob("09-*.ipynb")])
+WIDGET = "application/vnd.jupyter.widget-view+json"
+
+
+def read(path):
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    return nb
+
+
+def markdown(nb):
+    return ["".join(c.source) for c in nb.cells if c.cell_type == "markdown"]
+
+
+def test_every_teaching_chapter_has_exercises():
+    assert [p.name[:2] for p in CHAPTERS] == ["00", "01", "02", "03", "04", "05", "06", "09"]
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)
+def test_chapter_ends_with_exercises_after_its_departures(chapter):
+    text = markdown(read(chapter))
+    departures = [i for i, t in enumerate(text) if t.startswith("## Departures from the paper")]
+    assert departures, "the chapter has no 'Departures from the paper' section"
+    exercises = text[-1]
+    assert exercises.startswith("## Exercises") and departures[-1] < len(text) - 1
+    items = re.findall(r"^(\d+)\. \*\*", exercises, flags=re.MULTILINE)
+    assert 2 <= len(items) <= 4 and items == [str(i + 1) for i in range(len(items))]
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)
+def test_chapter_links_its_solutions_and_they_link_back(chapter):
+    solution = NOTEBOOKS / "solutions" / f"{chapter.stem}-solutions.ipynb"
+    assert f"(solutions/{solution.name})" in markdown(read(chapter))[-1]
+    assert solution.exists()
+    assert f"(../{chapter.name})" in markdown(read(solution))[0]
+
+
+@pytest.mark.parametrize("solution", sorted((NOTEBOOKS / "solutions").glob("*.ipynb")), ids=lambda p: p.stem)
+def test_solution_asserts_its_answers_and_stores_outputs(solution):
+    nb = read(solution)
+    assert nb.metadata.kernelspec.name == "python3"
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert sum("assert " in "".join(c.source) for c in code) >= 2
+    # A code cell without an execution count is not compared by nbval.
+    assert all(c.execution_count is not None for c in code), "execute it top to bottom in place"
+    assert all(o.output_type != "error" for c in code for o in c.outputs)
+
+
+@pytest.mark.parametrize("path", CHAPTERS + sorted(NOTEBOOKS.glob("solutions/*.ipynb")), ids=lambda p: p.stem)
+def test_no_notebook_stores_a_widget(path):
+    outputs = [o for c in read(path).cells if c.cell_type == "code" for o in c.outputs]
+    assert not any(WIDGET in o.get("data", {}) for o in outputs)
