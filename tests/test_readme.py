@@ -36,3 +36,14 @@ def test_the_examples_run(tmp_path, monkeypatch, capsys):
     # The structured model is a drop-in replacement on the same data.
     structured = scope["StructuredModel"](n_prototypes=24, lam=10, window=7, max_memory=5, rng=0)
     assert structured.fit(scope["train"]).predict(scope["test"][:50], horizon=25, n_samples=8).shape == (8, 25, 2)
+
+
+def test_the_motion_capture_example_runs(tmp_path, monkeypatch, capsys):
+    section = README.split("## Your own motion capture in")[1].split("\n## ")[0]
+    (code,) = [b.split("```")[0] for b in section.split("```python")[1:]]
+    assert len(code.strip().splitlines()) <= 10
+    monkeypatch.chdir(tmp_path)
+    scope = {}
+    exec(compile(code, "README motion example", "exec"), scope)
+    assert 0 < float(capsys.readouterr().out.strip()) < 0.2
+    assert scope["X"].shape[0] == 250 and scope["X"].shape[2] == 3
