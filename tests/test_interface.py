@@ -1,5 +1,7 @@
-"""One interface for both behaviour models: every test here runs on each of them."""
+"""One interface for both behaviour models: every test here runs on each of them; and the layering."""
+import ast
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,3 +127,48 @@ def test_bad_input(fitted):
     ]:
         with pytest.raises(exc, match=match):
             call()
+
+
+# ------------------------------------------------------------------- layering
+def _module_names(tree, package):
+    """The names a file binds to modules (``import a.b as m``, ``from . import m``)."""
+    import importlib
+    import inspect
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.asname or a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            source = importlib.util.resolve_name("." * node.level + (node.module or ""), package) \
+                if node.level else node.module
+            try:
+                parent = importlib.import_module(source)
+            except ImportError:
+                continue
+            names |= {a.asname or a.name for a in node.names
+                      if inspect.ismodule(getattr(parent, a.name, None))}
+    return names
+
+
+def _private(name):
+    return name.startswith("_") and not name.startswith("__")
+
+
+@pytest.mark.parametrize("folder", ["vlmm", "tests", "tools", "bench"])
+def test_no_module_reaches_into_another_modules_private_names(folder):
+    """``from .x import _name`` and ``module._name`` are refused; private modules (``_io``, ``_checks``) are shared."""
+    root = Path(__file__).resolve().parents[1]
+    found = []
+    for path in sorted((root / folder).rglob("*.py")):
+        rel = path.relative_to(root)
+        package = ".".join(rel.parent.parts) if folder == "vlmm" else ""
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        modules = _module_names(tree, package)
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                found += [f"{rel}:{node.lineno}: from {node.module} import {a.name}" for a in node.names
+                          if _private(a.name) and a.asname not in modules and a.name not in modules]
+            elif isinstance(node, ast.Attribute) and _private(node.attr) and isinstance(node.value, ast.Name) \
+                    and node.value.id in modules:
+                found.append(f"{rel}:{node.lineno}: {node.value.id}.{node.attr}")
+    assert not found, "private names used from another module:\n" + "\n".join(found)

@@ -335,6 +335,7 @@ def test_fetch_checks_the_cache_and_says_what_to_do_offline(gait_path, tmp_path,
 def test_make_data_records_provenance(tmp_path, gait_path, acting_path):
     for name in datasets.REAL:
         datasets.record_provenance(name, tmp_path)
-    manifest = datasets._read_manifest(tmp_path)
+    import json  # the manifest as written on disk, read with no help from datasets
+    manifest = json.loads((tmp_path / datasets.MANIFEST).read_text())
     assert manifest["real"]["gait"]["package"] == "gaitalytics" and manifest["real"]["gait"]["version"] == "0.2.2"
     assert manifest["real"]["acting"]["cache_file"] == "bvhtools-1.6.0/test.bvh"

@@ -83,16 +83,26 @@ def test_on_a_regular_motion_the_bridge_beats_the_line_on_long_gaps(eight):
 def test_marker_ground_truth_is_the_capture_before_its_gaps():
     ds = datasets.load("markers")
     p = datasets.PARAMS["markers"]
-    with_gaps = occlusion._marker_captures("test", p)
+    # The test captures as the data set's generator draws them: one seed each, after the training ones.
+    seeds = np.random.SeedSequence(p["seed"]).spawn(p["n_train"] + p["n_test"])[p["n_train"]:]
+
+    def capture(seed, gap_rate):
+        return markers.capture(np.random.default_rng(seed), noise_mm=p["noise_mm"], gap_rate=gap_rate,
+                               gap_frames=tuple(p["gap_frames"]), variability=p["variability"])
+
+    with_gaps = [capture(s, p["gap_rate"]) for s in seeds]
+    full = [capture(s, 0.0) for s in seeds]
     # The regenerated capture is the stored one, exactly ...
     for rec, s in zip(with_gaps, ds.test):
         np.testing.assert_array_equal(markers.acquire(rec).astype(np.float32), s.C.astype(np.float32))
     # ... and without gaps it is the same motion and noise wherever a marker was seen.
-    for rec, full in zip(with_gaps, occlusion._marker_captures("test", p, gaps=False)):
+    for rec, whole in zip(with_gaps, full):
         seen = np.isfinite(rec["raw"])
-        np.testing.assert_array_equal(full["raw"][seen], rec["raw"][seen])
-        assert np.isfinite(full["raw"]).all()
+        np.testing.assert_array_equal(whole["raw"][seen], rec["raw"][seen])
+        assert np.isfinite(whole["raw"]).all()
     truth = occlusion.marker_ground_truth("test")
+    for t, whole in zip(truth, full):
+        np.testing.assert_array_equal(t, markers.acquire(whole))
     assert [t.shape for t in truth] == [s.C.shape for s in ds.test]
     np.testing.assert_array_equal(occlusion.marker_columns(["head", "r_wrist"]), [0, 1, 2, 18, 19, 20])
 

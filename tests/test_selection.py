@@ -12,7 +12,7 @@ import reference as ref
 from vlmm import VLMM
 from vlmm import selection as sel
 from vlmm.data.sources import ContextTreeSource
-from vlmm.vlmm import _assemble, _count_levels, _count_prefix_tree, _prune
+from vlmm.counting import assemble, count_levels, count_prefix_tree, prune
 
 
 # ------------------------------------------------- brute-force Kneser-Ney
@@ -136,10 +136,10 @@ def test_kneser_ney_beats_witten_bell_on_text_like_data():
 @given(sequences, st.integers(0, 6), st.sampled_from([1e-4, 1e-3, 1e-2, 0.05]))
 def test_counting_at_zero_then_pruning_equals_counting_at_epsilon(seqs, max_memory, epsilon):
     seqs = [np.array(s) for s in seqs]
-    levels = _count_levels(seqs, 4, max_memory, 0.0)
+    levels = count_levels(seqs, 4, max_memory, 0.0)
     for N in range(max_memory + 1):
-        want = _count_prefix_tree(seqs, 4, N, epsilon)
-        got = _assemble(levels, _prune(levels, epsilon, N), 4)
+        want = count_prefix_tree(seqs, 4, N, epsilon)
+        got = assemble(levels, prune(levels, epsilon, N), 4)
         assert want.keys() == got.keys()
         for key in want:
             np.testing.assert_array_equal(got[key], want[key], err_msg=key)
@@ -150,15 +150,13 @@ def assert_folds_match_fits_from_scratch(seqs, n_symbols, max_memory, grid, cv):
     lengths = [s.size for s in seqs]
     pieces = sel.fold_sequences(seqs, cv)
     v_folds = [sum(t.size for t in train) for train, _ in pieces]
-    eps0 = min(grid) * min(v_folds) / sum(lengths) * (1 - 1e-9)   # as cross_validate counts
-    levels = _count_levels(seqs, n_symbols, max_memory, eps0, track=True)
-    sel._prepare(levels, n_symbols)
+    levels = sel.count_for_folds(seqs, n_symbols, max_memory, min(grid), v_folds)
     for (start, stop), (train, _), v in zip(sel.fold_ranges(lengths, cv), pieces, v_folds):
-        fold = sel._fold_levels(levels, start, stop, v)
+        fold = sel.fold_levels(levels, start, stop, v)
         for eps in grid:
             for N in range(max_memory + 1):
-                want = _count_prefix_tree(train, n_symbols, N, eps)
-                got = _assemble(fold, _prune(fold, eps, N), n_symbols)
+                want = count_prefix_tree(train, n_symbols, N, eps)
+                got = assemble(fold, prune(fold, eps, N), n_symbols)
                 for key in want:
                     np.testing.assert_array_equal(got[key], want[key], err_msg=f"{key} at {eps}, N={N}")
 

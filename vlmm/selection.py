@@ -19,7 +19,7 @@ Folds
 
 One counting pass for every fold and every ε
     Counting is the expensive part of a fit, and everything the grid needs can
-    be read off a single pass over all the data (:func:`vlmm.vlmm._count_levels`
+    be read off a single pass over all the data (:func:`vlmm.counting.count_levels`
     with ``track=True``, which remembers which tokens each context precedes):
 
     * a fold's training counts are the full counts minus those of the tokens
@@ -31,7 +31,7 @@ One counting pass for every fold and every ε
       ε₀ · min(v_f) / v0 (ε₀ the smallest threshold of the grid, v_f a fold's
       training size) and every context any fold counts at any ε of the grid
       is in it;
-    * pruning a fold's counts at each ε and N (:func:`vlmm.vlmm._prune`) then
+    * pruning a fold's counts at each ε and N (:func:`vlmm.counting.prune`) then
       gives exactly the PST a fit from scratch on that fold's training pieces
       gives (tests/test_selection.py checks this array for array);
     * each held-out token's matching context is the deepest context on its
@@ -45,6 +45,7 @@ is exactly what a fit from scratch on all the data at that (N, ε) gives.
 import numpy as np
 
 from ._checks import check_float, check_int
+from .counting import count_levels, delta_h, extension_bound
 
 #: The default grid: decades and half-decades from 1e-6 to 1e-2 nats.
 EPSILONS = (1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
@@ -71,8 +72,24 @@ def check_epsilon(epsilon, name="epsilon"):
     return check_float(epsilon, name, minimum=0.0, allow_inf=True)
 
 
-def _grid(epsilon):
-    """The thresholds an ``epsilon`` setting chooses from."""
+def epsilon_grid(epsilon):
+    """The thresholds an ``epsilon`` setting chooses from.
+
+    Parameters
+    ----------
+    epsilon : "auto" or tuple of float
+        A setting that chooses (as :func:`check_epsilon` returns it).
+
+    Returns
+    -------
+    tuple of float
+        :data:`EPSILONS` for ``"auto"``, else the grid itself.
+
+    Examples
+    --------
+    >>> epsilon_grid("auto") == EPSILONS, epsilon_grid((1e-3, 1e-2))
+    (True, (0.001, 0.01))
+    """
     return EPSILONS if epsilon == "auto" else epsilon
 
 
@@ -83,7 +100,7 @@ def check_cv(cv):
 
 # ----------------------------------------------------------------------- folds
 def fold_ranges(lengths, cv):
-    """Held-out blocks as half-open ranges of buffer indices (:func:`vlmm.vlmm._layout`).
+    """Held-out blocks as half-open ranges of buffer indices (:func:`vlmm.counting.layout`).
 
     Parameters
     ----------
@@ -147,12 +164,41 @@ def fold_sequences(seqs, cv):
 
 
 # -------------------------------------------------------------- fold counting
-def _prepare(levels, n_symbols):
-    """Per-level lookups shared by every fold: each pair's context, each context's first pair."""
+def count_for_folds(seqs, n_symbols, max_memory, epsilon, v_folds):
+    """The one counting pass every fold's counts are derived from (:func:`fold_levels`).
+
+    The threshold a fold counts at is relative to its own training size, so
+    the pass counts at ε · min(v_folds) / (all tokens): every context that
+    any fold counts at ε or above is in it (see the module docstring).
+
+    Parameters
+    ----------
+    seqs : list of ndarray of int
+        All the training sequences.
+    n_symbols : int
+        |Σ|.
+    max_memory : int
+        The longest memory N any fold will be pruned at.
+    epsilon : float
+        The smallest threshold any fold will be pruned at.
+    v_folds : sequence of int
+        Each fold's number of training tokens.
+
+    Returns
+    -------
+    list of dict
+        :func:`vlmm.counting.count_levels` with ``track=True``, each level
+        also holding ``owner`` (each pair's context) and ``first_pair`` (each
+        context's first pair), which every fold shares.
+    """
+    total = sum(s.size for s in seqs)
+    eps0 = epsilon * min(v_folds) / total * (1 - 1e-9)
+    levels = count_levels(seqs, n_symbols, max_memory, eps0, track=True)
     for lv in levels:
         owner = lv["pk"] // n_symbols
         lv["owner"] = owner
         lv["first_pair"] = np.searchsorted(owner, np.arange(lv["count"].size))
+    return levels
 
 
 def _span(pos, lo, hi):
@@ -160,15 +206,30 @@ def _span(pos, lo, hi):
     return pos.searchsorted(np.array([lo, hi], dtype=pos.dtype))
 
 
-def _fold_levels(levels, start, stop, v_fold, continuation=True):
+def fold_levels(levels, start, stop, v_fold, continuation=True):
     """The counted levels of one fold's training pieces, derived from the full pass.
 
-    Same layout as :func:`vlmm.vlmm._count_levels` (contexts and pairs the
-    fold never saw are kept with count zero), so :func:`vlmm.vlmm._prune`
-    and :func:`vlmm.vlmm._assemble` apply unchanged. ``continuation=False``
-    leaves out the continuation counts (only Kneser-Ney needs them).
+    Same layout as :func:`vlmm.counting.count_levels` (contexts and pairs the
+    fold never saw are kept with count zero), so :func:`vlmm.counting.prune`
+    and :func:`vlmm.counting.assemble` apply unchanged, and give exactly the
+    PST of a fit from scratch on the fold's training pieces.
+
+    Parameters
+    ----------
+    levels : list of dict
+        The full pass (:func:`count_for_folds`).
+    start, stop : int
+        The fold's held-out block (:func:`fold_ranges`).
+    v_fold : int
+        The fold's number of training tokens.
+    continuation : bool
+        Whether to derive the continuation counts (only Kneser-Ney needs them).
+
+    Returns
+    -------
+    list of dict
+        The fold's counted levels.
     """
-    from .vlmm import _delta_h, _extension_bound
     out = []
     for n, lv in enumerate(levels):
         i0, i1 = _span(lv["pos"], start, stop + n)
@@ -183,11 +244,11 @@ def _fold_levels(levels, start, stop, v_fold, continuation=True):
             owner, pp = lv["owner"][seen], lv["parent_pair"][seen]
             if continuation:
                 up["cont"] = np.bincount(pp, minlength=up["pc"].size)
-            dh = _delta_h(owner, pc[seen], count, up["pc"][pp], up["count"][lv["parent"][owner]],
-                          v_fold, count.size)
+            dh = delta_h(owner, pc[seen], count, up["pc"][pp], up["count"][lv["parent"][owner]],
+                         v_fold, count.size)
         bound = np.full(count.size, -np.inf)
         ok = count > 0
-        bound[ok] = _extension_bound(count[ok], v_fold)
+        bound[ok] = extension_bound(count[ok], v_fold)
         out.append(dict(parent=lv["parent"], sym=lv["sym"], count=count, pk=lv["pk"], pc=pc,
                         parent_pair=lv["parent_pair"], dh=dh, bound=bound, owner=lv["owner"],
                         first_pair=lv["first_pair"], pos=lv["pos"], pair_of=lv["pair_of"]))
@@ -204,7 +265,7 @@ def _smoothing_tables(fold, smoothing):
             continue
         n_ctx = first.size
         for name, values in (("raw", lv["pc"]), ("cont", lv["cont"])):
-            classes = np.bincount(lv["owner"] * 4 + _classes(values), minlength=4 * n_ctx)
+            classes = np.bincount(lv["owner"] * 4 + discount_class(values), minlength=4 * n_ctx)
             lv[f"{name}_classes"] = classes.reshape(n_ctx, 4)[:, 1:]
         lv["cont_total"] = np.add.reduceat(lv["cont"], first)
 
@@ -276,7 +337,11 @@ def count_of_counts(values, group, n_groups):
     return np.bincount(group[small] * 5 + values[small], minlength=n_groups * 5).reshape(n_groups, 5)
 
 
-def _classes(values):
+def discount_class(values):
+    """Which Kneser-Ney discount applies to a count: 0, 1, 2, or 3 for three and more.
+
+    Indexes the last axis of :func:`kn_discounts`' result.
+    """
     return np.minimum(values, 3)
 
 
@@ -357,10 +422,10 @@ def _kn_level(lv, pair, node, q_prev, rank, inner_rank, G, K):
     raw_classes, cont_classes = lv["raw_classes"][node], lv["cont_classes"][node]
     c, cc = pc[pair], cont[pair]
     q = np.full((node.size, G), 1.0 / K) if q_prev is None else q_prev
-    top = np.maximum(c[:, None] - d_raw.T[_classes(c)], 0)
+    top = np.maximum(c[:, None] - d_raw.T[discount_class(c)], 0)
     top += (raw_classes @ d_raw[:, 1:].T) * q
     top /= lv["count"][node][:, None]
-    low = np.maximum(cc[:, None] - d_cont.T[_classes(cc)], 0)
+    low = np.maximum(cc[:, None] - d_cont.T[discount_class(cc)], 0)
     low += (cont_classes @ d_cont[:, 1:].T) * q
     low /= np.maximum(lv["cont_total"][node], 1)[:, None]
     return np.log2(top, out=top), low
@@ -368,14 +433,10 @@ def _kn_level(lv, pair, node, q_prev, rank, inner_rank, G, K):
 
 def _evaluate(seqs, n_symbols, max_memories, grid, ranges, v_folds, smoothing):
     """Held-out bits of every (N, ε, fold) from one counting pass; also returns the pass."""
-    from .vlmm import _count_levels
-    total = sum(s.size for s in seqs)
-    eps0 = grid[0] * min(v_folds) / total * (1 - 1e-9)
-    levels = _count_levels(seqs, n_symbols, max(max_memories), eps0, track=True)
-    _prepare(levels, n_symbols)
+    levels = count_for_folds(seqs, n_symbols, max(max_memories), grid[0], v_folds)
     bits = np.zeros((len(max_memories), len(ranges), grid.size))
     for f, (s, e) in enumerate(ranges):
-        fold = _fold_levels(levels, s, e, v_folds[f], continuation=smoothing == "kneser-ney")
+        fold = fold_levels(levels, s, e, v_folds[f], continuation=smoothing == "kneser-ney")
         _smoothing_tables(fold, smoothing)
         for i, N in enumerate(max_memories):
             bits[i, f] = _fold_losses(fold, s, e, n_symbols, N, grid, smoothing)[0]
