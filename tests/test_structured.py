@@ -1,15 +1,16 @@
 """The structured behaviour model (Section 4): DTW, keys, templates, M_k, eq. 12-14."""
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.distance import cdist
 
 import toy_behaviour as toy
-from vlmm import StructuredModel, datasets, experiments, predictor_error
+from vlmm import StructuredModel, datasets, evaluation, experiments, predictor_error
 from vlmm.dtw import OpenEndDTW, dtw, pairwise
-from vlmm.evaluation import movement_blocks, order_fractions, template_labels, templates_per_repetition
-from vlmm.structured import key_prototypes
+from vlmm.evaluation import JUMP, movement_blocks, order_fractions, template_labels, templates_per_repetition
+from vlmm.structured import key_prototypes, pause_keys
 
 
 def brute_dtw(cost):
@@ -259,8 +260,10 @@ def test_generation_follows_the_high_level_model(fitted):
 def test_order_fractions():
     routine = [("A", 4), ("S", 4), ("B", 4), ("S", 4)]
     good = [[("A", 2.0), ("S", 4.0), ("B", 4.1), ("S", 1.0)]]
-    assert order_fractions(good, routine) == dict(grammar=1.0, order=1.0, repetitions=1.0, n_changes=3,
-                                                  n_triples=2, n_complete=2)
+    got = order_fractions(good, routine)
+    assert np.isnan(got.pop("restarts"))                           # no change off the routine to explain
+    assert got == dict(grammar=1.0, order=1.0, repetitions=1.0, grammar_with_restarts=1.0, n_changes=3,
+                       n_triples=2, n_complete=2, n_jumps=0)
     bad = [[("A", 1.0), ("B", 3.0), ("A", 4.0), ("S", 2.0)]]
     got = order_fractions(bad, routine)
     assert (got["grammar"], got["repetitions"], got["n_changes"], got["n_complete"]) == (1 / 3, 0.5, 3, 2)
@@ -270,6 +273,18 @@ def test_order_fractions():
     got = order_fractions(loop, [("A", 1), ("S", 1), ("B", 1), ("S", 1), ("A", 1)])
     # Judged: A S A (no), A S B (yes), S B S (yes), B S B (no); S A S is not (the routine never continues S A).
     assert got["grammar"] == 1.0 and got["n_triples"] == 4 and got["order"] == 0.5
+
+
+def test_order_fractions_count_jumps_and_restarts():
+    routine = [("A", 4), ("S", 4), ("B", 4), ("S", 4)]
+    # A direct jump is one change off the routine, wherever it falls; S → A is the routine starting again.
+    seq = [("A", 4.0), ("S", 4.0), (JUMP, 0.0), ("S", 4.0), ("A", 4.0), ("S", 4.0), (JUMP, 0.0)]
+    got = order_fractions([seq], routine)
+    # Changes: A→S yes, jump→S no, S→A restart, A→S yes, the final jump no.
+    assert (got["n_changes"], got["n_jumps"], got["grammar"]) == (5, 2, 2 / 5)
+    assert got["restarts"] == 1 / 3 and got["grammar_with_restarts"] == 3 / 5
+    # Triples judged: A S jump (no), A S jump (no); the jump is never a complete block.
+    assert (got["n_triples"], got["order"], got["n_complete"]) == (2, 0.0, 4)
 
 
 def test_structured_prediction_runs_and_refuses_bad_input(fitted):
@@ -289,3 +304,41 @@ def test_structured_prediction_runs_and_refuses_bad_input(fitted):
         StructuredModel(n_prototypes=5, lam=1, current_template="best")
     with pytest.raises(ValueError, match="costs"):
         sm.posterior(0, 0, [1.0] * 99)
+
+
+def test_pause_keys_count_pause_episodes_not_frames():
+    """A key needs ``min_pauses`` separate stops at a pose: an exact-rest plateau is one pause, not twelve."""
+    protos, _ = toy.prototypes()
+    # One repetition: P0 is stopped at twice (start, end), P1 and P2 once each: nothing recurs three times.
+    assert pause_keys(protos, [toy.routine("a")], pause_merge=2) == []
+    # Two repetitions: P0 three times (start, between, end), P1 and P2 twice.
+    assert [k.tolist() for k in pause_keys(protos, [toy.routine("ab")], pause_merge=2)] == [[0]]
+    assert [k.tolist() for k in pause_keys(protos, [toy.routine("ab")], pause_merge=2, min_pauses=2)] == [[0], [1], [2]]
+    assert [k.tolist() for k in pause_keys(protos, [toy.routine("aba")], pause_merge=2)] == [[0], [1], [2]]
+
+
+def test_context_evidence_counts_events_seen_once():
+    keys = [np.array([0, 1, 0, 1, 2])]
+    got = evaluation.context_evidence(keys, max_context=3)
+    # n = 1: 0→1 twice, 1→0 and 1→2 once; n = 2: all three unique; n = 3: 0 1 0 → 1, 1 0 1 → 2.
+    assert got["events"].tolist() == [4, 3, 2] and got["seen_once"].tolist() == [2, 3, 2]
+    assert got["share_seen_once"].tolist() == [0.5, 1.0, 1.0]
+
+
+def test_block_keys_and_recall_summary(toy_model):
+    from types import SimpleNamespace
+    parts = [("rest", np.tile(toy.POSES[0], (toy.DWELL, 1)))]
+    for v in "ab":
+        parts += [(v, toy.movement(v)), ("12", toy.movement("12")), ("20", toy.movement("20"))]
+    C = np.vstack([c for _, c in parts])
+    labels = np.concatenate([[name] * len(c) for name, c in parts])
+    # Each movement ends with a pause at its end pose, so each block holds the key it arrives at.
+    got = evaluation.block_keys(toy_model, SimpleNamespace(C=C, labels=labels))
+    assert got["movement"].tolist() == ["rest", "a", "12", "20", "b", "12", "20"]
+    assert got["after"].tolist() == ["", "rest", "a", "12", "20", "b", "12"]
+    assert got["keys"].tolist() == ["k1", "k2", "k3", "k1", "k2", "k3", "k1"]
+    recall = pd.DataFrame(dict(movement=["A", "A", "B"], key=["k1", "k2", "k3"], share=[1.0, 0.5, 0.25],
+                               repetitions=4, typical=[True, True, False], model="m"))
+    summary = evaluation.recall_summary(recall).iloc[0]
+    assert (summary.model, summary.typical_keys, summary.mean_recall, summary.missed_somewhere,
+            summary.intrusions) == ("m", 2, 0.75, 1, 1)

@@ -125,7 +125,7 @@ def key_recall(model, sequences):
         keys = model.key_of_[tokens]
         visit = keys >= 0
         frames, keys = starts[visit], keys[visit]
-        for a, b in zip(*label_runs([f"{lab}{r}" for lab, r in zip(s.labels, s.rep)])):
+        for a, b in zip(*label_runs([f"{lab}/{r}" for lab, r in zip(s.labels, s.rep)])):
             inside = keys[(frames >= a) & (frames < b)]
             found.setdefault(str(s.labels[a]), []).append(set(inside.tolist()))
     rows = []
@@ -134,6 +134,83 @@ def key_recall(model, sequences):
             share = np.mean([g in r for r in reps])
             rows.append(dict(movement=movement, key=f"k{g + 1}", share=float(share), repetitions=len(reps),
                              typical=bool(share >= 0.5)))
+    return pd.DataFrame(rows)
+
+
+def recall_summary(recall):
+    """One line per model of :func:`key_recall` tables: typical keys, their mean recall, misses, intrusions.
+
+    Parameters
+    ----------
+    recall : pandas.DataFrame
+        :func:`key_recall` rows, with extra columns naming the model (every
+        column other than key_recall's is a grouping key).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``typical_keys``, ``mean_recall`` (over typical keys), ``missed_somewhere``
+        (typical keys missing from at least one repetition), ``intrusions``.
+    """
+    import pandas as pd
+    by = [c for c in recall.columns if c not in ("movement", "key", "share", "repetitions", "typical")]
+    rows = []
+    for name, g in recall.groupby(by, sort=False):
+        typical = g[g.typical]
+        rows.append(dict(zip(by, name if isinstance(name, tuple) else (name,)), typical_keys=int(g.typical.sum()),
+                         mean_recall=float(typical.share.mean()), missed_somewhere=int((typical.share < 1).sum()),
+                         intrusions=int((~g.typical).sum())))
+    return pd.DataFrame(rows)
+
+
+def block_keys(model, sequence):
+    """The keys a structured model finds in each movement block of one labelled sequence, in order.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per block (a run of one label): ``start`` frame, ``movement``,
+        ``after`` (the previous block's movement) and ``keys`` (k1 k2 ... in
+        the order visited).
+    """
+    import pandas as pd
+    tokens, starts = model.prototype_sequence(sequence.C)
+    keys = model.key_of_[tokens]
+    visit = keys >= 0
+    frames, keys = starts[visit], keys[visit]
+    rows = []
+    for a, b in zip(*label_runs(sequence.labels)):
+        inside = keys[(frames >= a) & (frames < b)]
+        rows.append(dict(start=int(a), movement=str(sequence.labels[a]),
+                         after=rows[-1]["movement"] if rows else "",
+                         keys=" ".join(f"k{k + 1}" for k in inside)))
+    return pd.DataFrame(rows)
+
+
+def context_evidence(key_sequences, max_context=6):
+    """How often M_k's training data show each key after each context: the evidence for a memory of n keys.
+
+    For every context length n = 1 .. ``max_context``, every position of the
+    key sequences with n keys before it is an *event* (n keys, then the
+    next). An event seen only once in training cannot be predicted by a
+    model fitted without it, so when most events of length n are unique a
+    held-out fold cannot reward a memory of n.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``context`` (n), ``events``, ``seen_once`` (events whose n + 1 keys
+        occur nowhere else) and ``share_seen_once``.
+    """
+    import pandas as pd
+    rows = []
+    for n in range(1, max_context + 1):
+        events = [k[i - n:i + 1] for k in key_sequences for i in range(n, len(k))]
+        if not events:
+            break
+        _, inverse, counts = np.unique(np.array(events), axis=0, return_inverse=True, return_counts=True)
+        once = int(np.sum(counts[inverse.ravel()] == 1))
+        rows.append(dict(context=n, events=len(events), seen_once=once, share_seen_once=once / len(events)))
     return pd.DataFrame(rows)
 
 
@@ -164,9 +241,12 @@ def movement_blocks(knots, labels, per_repetition):
     Every template a structured model generates is one of its training
     templates, so it performs the movement its training instances performed
     (:func:`template_labels`); consecutive templates of one movement form a
-    block. A direct jump between keys (no template) performs nothing and is
-    skipped. A block's repetitions are its number of templates divided by the
-    number one repetition of that movement takes in training.
+    block. A direct jump between keys (M_k naming a pair training never
+    joined, so no template) performs nothing: it is a block of its own,
+    labelled :data:`JUMP` with no repetitions, which :func:`order_fractions`
+    counts as a change off the routine. A block's repetitions are its number
+    of templates divided by the number one repetition of that movement takes
+    in training.
 
     Parameters
     ----------
@@ -185,6 +265,7 @@ def movement_blocks(knots, labels, per_repetition):
     blocks = []
     for i, j, which in knots.templates:
         if which < 0:
+            blocks.append([JUMP, 0])
             continue
         lab = labels[(int(i), int(j))][int(which)]
         if blocks and blocks[-1][0] == lab:
@@ -192,6 +273,10 @@ def movement_blocks(knots, labels, per_repetition):
         else:
             blocks.append([lab, 1])
     return [(lab, n / per_repetition.get(lab, 1.0)) for lab, n in blocks]
+
+
+#: The label :func:`movement_blocks` gives a direct jump between keys.
+JUMP = "(jump)"
 
 
 def order_fractions(blocks, routine):
@@ -208,7 +293,13 @@ def order_fractions(blocks, routine):
     -------
     dict
         ``grammar``: of all changes from one movement to the next, the share
-        the routine makes (A→S, S→B, B→S for the silhouettes).
+        the routine makes (A→S, S→B, B→S for the silhouettes); a direct jump
+        (:data:`JUMP`) is one change, never the routine's.
+        ``restarts``: of the changes off the routine, the share that go from
+        its last movement to its first (S→A): the routine starting again,
+        which one training routine never shows (a diagnosis, not part of
+        the claim's rule). ``grammar_with_restarts``: ``grammar`` if those
+        counted as the routine's.
         ``order``: of every three consecutive blocks whose first two the
         routine continues (all but its final pair), the share that are three
         consecutive blocks of the routine: the progression the paper means
@@ -216,29 +307,39 @@ def order_fractions(blocks, routine):
         longer than one block. ``repetitions``: of the complete blocks (not
         the first or last of a sequence, which the sample cuts off), the share
         whose repetitions round to the routine's count for that movement.
-        ``n_changes``, ``n_triples``, ``n_complete``: what each share is of.
+        ``n_changes``, ``n_triples``, ``n_complete``, ``n_jumps``: what each share is of.
     """
     names = [m for m, _ in routine]
     pairs = set(zip(names[:-1], names[1:]))
+    restart = (names[-1], names[0])
     triples = set(zip(names[:-2], names[1:-1], names[2:]))
     continued = {t[:2] for t in triples}
     counts = {m: c for m, c in routine}
-    changes = good = judged = ordered = complete = reps_ok = 0
+    changes = good = restarts = judged = ordered = complete = reps_ok = jumps = 0
     for seq in blocks:
         labels = [lab for lab, _ in seq]
+        jumps += labels.count(JUMP)
+        # A jump is one change: into it is not counted, out of it is (and is never the routine's).
         for pair in zip(labels[:-1], labels[1:]):
+            if pair[1] == JUMP and pair[0] != JUMP:
+                continue
             changes += 1
             good += pair in pairs
+            restarts += pair == restart and pair not in pairs
+        if labels and labels[-1] == JUMP:
+            changes += 1
         for triple in zip(labels[:-2], labels[1:-1], labels[2:]):
             if triple[:2] in continued:
                 judged += 1
                 ordered += triple in triples
         for lab, n in seq[1:-1]:
-            complete += 1
-            reps_ok += int(round(n)) == counts.get(lab, -1)
+            if lab != JUMP:
+                complete += 1
+                reps_ok += int(round(n)) == counts.get(lab, -1)
     share = lambda a, b: a / b if b else float("nan")  # noqa: E731
     return dict(grammar=share(good, changes), order=share(ordered, judged), repetitions=share(reps_ok, complete),
-                n_changes=changes, n_triples=judged, n_complete=complete)
+                restarts=share(restarts, changes - good), grammar_with_restarts=share(good + restarts, changes),
+                n_changes=changes, n_triples=judged, n_complete=complete, n_jumps=jumps)
 
 
 def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed=1000):

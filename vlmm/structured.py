@@ -231,12 +231,15 @@ def pause_keys(prototypes, sequences, key_speed=0.45, pause_merge=8.0, min_pause
     on different prototypes, some of them keys and some not. Here the pauses
     are found in the training *frames*: frames whose speed |Ċ_t| is the
     smallest within a derivative window either side (so noise makes no
-    extra minima) and below ``key_speed`` times the median frame speed. Their
-    poses C_t are clustered (average linkage, cut at ``pause_merge`` median
-    nearest-neighbour distances between prototype configurations); a cluster
-    of at least ``min_pauses`` pauses is a key, and its key prototypes are
-    the prototypes those pause frames are nearest to, so every repetition's
-    version of the pause counts.
+    extra minima) and below ``key_speed`` times the median frame speed. A
+    *pause* is one episode: minima closer together than a window (a plateau
+    of equal speeds, as at exact rest) are one pause, at its slowest frame.
+    The pauses' poses C_t are clustered (average linkage, cut at
+    ``pause_merge`` median nearest-neighbour distances between prototype
+    configurations); a cluster of at least ``min_pauses`` pauses is a key (a
+    pose the performer stops at that often: it recurs), and its key
+    prototypes are the prototypes those pause frames are nearest to, so
+    every repetition's version of the pause counts.
 
     Parameters
     ----------
@@ -250,12 +253,14 @@ def pause_keys(prototypes, sequences, key_speed=0.45, pause_merge=8.0, min_pause
         The key prototypes of each key, keys ordered by their slowest member.
     """
     from scipy.ndimage import minimum_filter1d
-    half = (3 if prototypes.window is None else prototypes.window)
+    # Minima are looked for within one derivative window either side (three frames for the central difference).
+    reach = 3 if prototypes.window is None else prototypes.window
     speeds, poses, nearest = [], [], []
     for C in sequences:
         F = prototypes.augment(C)
         v = np.linalg.norm(F[:, C.shape[1]:], axis=1) / prototypes.lam
-        at = np.flatnonzero(v == minimum_filter1d(v, 2 * half + 1, mode="nearest"))
+        at = np.flatnonzero(v == minimum_filter1d(v, 2 * reach + 1, mode="nearest"))
+        at = _episodes(at, v, reach)
         speeds.append(v[at])
         poses.append(C[at])
         nearest.append(prototypes.assign(F[at]))
@@ -275,6 +280,16 @@ def pause_keys(prototypes, sequences, key_speed=0.45, pause_merge=8.0, min_pause
     keys = [np.flatnonzero((owner == c) & (votes.sum(axis=1) > 0)) for c in np.flatnonzero(sizes >= min_pauses)]
     keys = [k[np.argsort(speed[k], kind="stable")] for k in keys if k.size]
     return sorted(keys, key=lambda k: (speed[k[0]], k[0]))
+
+
+def _episodes(frames, speed, reach):
+    """One frame per episode of ``frames`` (sorted): runs with gaps of at most ``reach``, each at its slowest frame."""
+    if frames.size == 0:
+        return frames
+    episode = np.cumsum(np.r_[0, np.diff(frames) > reach])
+    order = np.lexsort((frames, speed[frames], episode))
+    first = np.r_[True, np.diff(episode[order]) > 0]
+    return np.sort(frames[order[first]])
 
 
 def choose_memory(key_sequences, n_keys, epsilon, candidates=MEMORY_CANDIDATES, cv=MEMORY_FOLDS):
