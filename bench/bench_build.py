@@ -2,7 +2,8 @@
 
 Each notebook is executed on its own (one after another, into a scratch copy,
 its figures into a scratch folder), as a student rerunning a chapter would:
-the classroom target is 30 s. (Its prototypes may come from the cache of
+the classroom target is 30 s; then ``python -m vlmm.claims`` alone (into the
+scratch folder). (Its prototypes may come from the cache of
 ``experiments.prototypes_for``, as they would for the student.) Then, in this tree, ``touch`` the library so
 ``make figures`` redoes everything (target 120 s), ``make figures`` again
 (nothing to do; target 3 s) and ``make test`` with .venv present (target
@@ -56,6 +57,8 @@ def main():
                        "--output-dir", tmp, str(nb)], env=env)
             rows.append((nb.relative_to(ROOT).as_posix(), t))
             print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
+        t_claims = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.claims"], env=env)
+        print(f"python -m vlmm.claims: {t_claims:.1f} s", flush=True)
     before = git_status()
     make = ["make", "--no-print-directory"]
     # As a fresh clone would: no prototypes cached from earlier runs (.cache/prototypes).
@@ -75,6 +78,8 @@ def main():
              "| command | what it does | time | target |", "|---|---|---|---|",
              f"| `touch vlmm/**/*.py && make figures` | regenerate every notebook, the replicate study and "
              f"every figure ({os.cpu_count()} jobs at a time) | {t_full:.0f} s | {FIGURES_BUDGET} s |",
+             f"| `python -m vlmm.claims` | the replicate study, the regularity control and the Monte Carlo "
+             f"check alone ({os.cpu_count()} processes; part of `make figures`) | {t_claims:.0f} s | – |",
              f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",
              f"| `make test` | unit, property and doctest tests, strict nbval over every notebook and "
              f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |", "",

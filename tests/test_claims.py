@@ -19,6 +19,20 @@ def test_rules_in_one_replicate(rule, value, ratio, holds):
     assert claims.RULES[rule].holds_in(value, ratio) is holds
 
 
+#: sha256 of the rules' text and thresholds, pinned on 2026-12-14 (after rewording "95% interval" as
+#: "97.5th percentile of the replicates", which changed no rule).
+DIGEST = "fb94bcfcbc677068"
+
+
+def test_the_rules_are_pinned():
+    """The rules decide the verdicts, so changing one must be a deliberate commit that updates this digest."""
+    import hashlib
+    text = repr([(r.name, r.text) for r in claims.RULES.values()]) + repr(
+        (claims.RATIO_THRESHOLD, claims.SUBSTANTIAL, claims.CONSISTENT_SHARE, claims.PROGRESSION, claims.RANDOM,
+         claims.INTERVAL))
+    assert hashlib.sha256(text.encode()).hexdigest()[:16] == DIGEST
+
+
 def _table(values, claim="fig10_structured_vs_prototype", dataset="silhouette", variant="paper"):
     return pd.DataFrame([dict(dataset=dataset, replicate=r, statistic=f"{claim}/{variant}", value=v)
                          for r, v in enumerate(values)])
@@ -29,7 +43,9 @@ def test_verdicts_from_replicates():
     values = [0.8, 0.85, 0.9, 0.95, 0.97]
     row = claims.summarise(_table(values)).iloc[0]
     assert (row.verdict, row.n_holding, row.n_replicates) == ("holds", 5, 5)
-    assert row.value == pytest.approx(0.9) and row.ci_high == pytest.approx(np.percentile(values, 97.5))
+    assert row.value == pytest.approx(0.9) and row.spread_high == pytest.approx(np.percentile(values, 97.5))
+    # 5 of 5: the exact (Clopper-Pearson) 95% interval is [0.025^(1/5), 1].
+    assert (row.holding_low, row.holding_high) == (pytest.approx(0.025 ** 0.2), 1.0)
     # Some above 1: mixed; all above: fails.
     assert claims.summarise(_table([0.8, 0.9, 1.1])).iloc[0].verdict == "mixed"
     assert claims.summarise(_table([1.05, 1.2])).iloc[0].verdict == "fails"
@@ -48,11 +64,11 @@ def committed():
 def test_committed_claims_follow_from_committed_replicates(committed):
     again = claims.summarise(committed)
     stored = pd.read_csv(COMMITTED_FIGURES / "claims.csv")
-    assert list(again.columns) == ["claim", "dataset", "variant", "statistic", "value", "ci_low", "ci_high",
-                                   "n_replicates", "n_holding", "verdict"]
+    assert list(again.columns) == ["claim", "dataset", "variant", "statistic", "value", "spread_low", "spread_high",
+                                   "n_replicates", "n_holding", "holding_low", "holding_high", "verdict"]
     assert (again["verdict"] == stored["verdict"]).all() and (again["n_holding"] == stored["n_holding"]).all()
-    np.testing.assert_allclose(again[["value", "ci_low", "ci_high"]], stored[["value", "ci_low", "ci_high"]],
-                               rtol=1e-5)
+    numbers = ["value", "spread_low", "spread_high", "holding_low", "holding_high"]
+    np.testing.assert_allclose(again[numbers], stored[numbers], rtol=1e-5)
     assert (stored["n_replicates"] >= 10).all()
 
 
@@ -63,4 +79,30 @@ def test_replicate_zero_is_reproduced(name, committed):
     stored = committed[(committed.dataset == name) & (committed.replicate == 0)].set_index("statistic")["value"]
     assert set(fresh) == set(stored.index)
     for k, v in fresh.items():
-        assert v == pytest.approx(stored[k], rel=1e-5), k
+        assert v == pytest.approx(stored[k], rel=1e-5, nan_ok=True), k
+
+
+def test_calibrated_level_is_the_level_nearest_the_papers_counts(monkeypatch):
+    # Two state counts, paper 100 and 50; three replicates per level; the median decides.
+    monkeypatch.setattr(claims.paper, "PROTOTYPE_STATES", {"toy": {5: 100}})
+    monkeypatch.setattr(claims.paper, "STRUCTURED_STATES", {"toy": {4: 50}})
+    rows = []
+    for v, (a, b) in {0.0: (400, 200), 0.5: (110, 55), 1.0: (90, 45)}.items():
+        for r, jitter in enumerate((1.0, 1.1, 0.5)):
+            rows += [dict(dataset="toy", variability=v, replicate=r, statistic="prototype_N5_n_states", value=a * jitter),
+                     dict(dataset="toy", variability=v, replicate=r, statistic="structured_N4_n_states", value=b * jitter)]
+    table = pd.DataFrame(rows)
+    summary = claims.regularity_summary(table)
+    assert summary.loc[("toy", 0.5, "prototype_N5_n_states")].tolist() == pytest.approx([110.0, 55.0, 121.0])
+    distance = claims.state_distance(table).loc["toy"]
+    assert distance[0.5] == pytest.approx(np.log(1.1)) and distance[1.0] == pytest.approx(-np.log(0.9))
+    assert claims.calibrated_level(table) == {"toy": 0.5}                  # log 1.1 < -log 0.9
+
+
+def test_a_monte_carlo_draw_keeps_the_data_and_redraws_the_rest():
+    """``draw`` changes the Monte Carlo and the synthesis only: sizes agree, prediction ratios do not."""
+    a, b = claims.replicate("markers", 0, synthesis=False), claims.replicate("markers", 0, synthesis=False, draw=0)
+    sizes = [k for k in a if k.endswith(("n_states", "n_contexts", "n_leaves")) or k.startswith("keys/")]
+    assert sizes and all(a[k] == b[k] for k in sizes)
+    assert a["fig10_structured_vs_prototype/paper"] != b["fig10_structured_vs_prototype/paper"]
+    assert claims.replicate_seeds("markers", 0)[:2] == claims.replicate_seeds("markers", 0, draw=3)[:2]

@@ -16,19 +16,32 @@ this module before any replicate was run:
 * **random order**: that statistic is at most 0.8, clearly short of 0.95.
 
 Over R replicates a claim's value is the median of its statistic, its
-interval the central 95% of the replicates (2.5th to 97.5th percentile),
-and its verdict is ``holds`` when the rule holds in every replicate and the
-interval lies on the rule's side of the threshold (for ratios: below 1; for
-"substantially", the median too at most 0.9), ``fails`` when the rule holds
-in none, and ``mixed`` otherwise.
+*spread* the 2.5th and 97.5th percentiles of the replicates' values (with
+ten replicates these lie near the second-smallest and second-largest: a
+range of what a fresh performer gives, not a confidence interval of the
+median), and its verdict is ``holds`` when the rule holds in every
+replicate and the spread lies on the rule's side of the threshold (for
+ratios: below 1; for "substantially", the median too at most 0.9),
+``fails`` when the rule holds in none, and ``mixed`` otherwise.
+
+"Mixed" covers anything from 1 to R - 1 replicates holding, so beside the
+verdict each claim carries a 95% Clopper-Pearson interval for the
+probability that its rule holds on a fresh replicate (``holding_low``,
+``holding_high``, from ``n_holding`` of R). It was added after the first
+results were seen and changes no verdict. The rules themselves and the
+first study landed in one commit, so that they were written first cannot be
+checked from the history; since then a test pins their text and thresholds
+(``tests/test_claims.py``), so a change to a rule is a deliberate, visible
+commit.
 
 Replicates are cheaper than the headline figures in one place only, the
 Monte Carlo: 5 continuations from every third frame instead of 50 from
-every frame. :func:`monte_carlo_spread` measures how much of the interval
-that noise explains (well under 1% of its variance when this was set).
-Prototypes use one k-means restart instead of five (their seed varies
-between replicates anyway).
+every frame. :func:`monte_carlo_table` measures, for every claim's
+statistic, how much of the spread over replicates that noise explains
+(``figures/monte_carlo.csv``). Prototypes use one k-means restart instead
+of five (their seed varies between replicates anyway).
 """
+import functools
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
@@ -47,11 +60,13 @@ CONSISTENT_SHARE = 0.9
 PROGRESSION = 0.95
 RANDOM = 0.8
 INTERVAL = (2.5, 97.5)
+#: The confidence of the interval on the share of replicates in which a rule holds.
+HOLDING_CONFIDENCE = 0.95
 
 
 @dataclass(frozen=True)
 class Rule:
-    """A claim's rule: ``text`` as quoted, a test of one replicate and of the interval over all."""
+    """A claim's rule: ``text`` as quoted, a test of one replicate and of the spread over all."""
     name: str
     text: str
 
@@ -64,7 +79,7 @@ class Rule:
                 "random order": value <= RANDOM}[self.name]
 
     def interval_agrees(self, median, low, high):
-        """Is the interval over replicates on the rule's side?"""
+        """Is the spread over replicates (``low``, ``high``: its 2.5th and 97.5th percentiles) on the rule's side?"""
         return {"better": high < RATIO_THRESHOLD,
                 "substantially better": median <= SUBSTANTIAL and high < RATIO_THRESHOLD,
                 "consistently better": low >= CONSISTENT_SHARE,
@@ -73,10 +88,10 @@ class Rule:
 
 
 RULES = {r.name: r for r in (
-    Rule("better", f"the ratio of mean E_T is below {RATIO_THRESHOLD:g}, and so is the upper end of its "
-                   "95% interval"),
-    Rule("substantially better", f"the ratio of mean E_T is at most {SUBSTANTIAL:g}, and the upper end of "
-                                 f"its 95% interval below {RATIO_THRESHOLD:g}"),
+    Rule("better", f"the ratio of mean E_T is below {RATIO_THRESHOLD:g}, and so is the 97.5th percentile "
+                   "of the replicates"),
+    Rule("substantially better", f"the ratio of mean E_T is at most {SUBSTANTIAL:g}, and its 97.5th "
+                                 f"percentile over the replicates below {RATIO_THRESHOLD:g}"),
     Rule("consistently better", f"lower E_T at {100 * CONSISTENT_SHARE:.0f}% or more of the horizons "
                                 "T = 1..H, with the ratio of mean E_T below 1"),
     Rule("correct progression", f"{100 * PROGRESSION:.0f}% or more of generated movement changes follow the "
@@ -117,13 +132,15 @@ def claims():
 
 # --------------------------------------------------------------- the pipeline
 #: The structured-model variants. "paper" is Section 4 as written (with our
-#: stated rules where the paper chose by inspection); "improved" changes, on
-#: principle and before any replicate was run: keys from recurring pauses
-#: (pause_merge fixed at 8 spacings, the best training key recall of 6, 8
-#: and 10), M_k smoothed (no zero probability for an unseen key transition)
-#: with N_k by cross-validation on the training key sequences, and the
-#: softmin likelihood (τ fixed at one prototype spacing beforehand), since
-#: equation 14 barely separates templates.
+#: stated rules where the paper chose by inspection); "improved" changes,
+#: before any replicate was run: keys from recurring pauses (pause_merge at
+#: 8 spacings, the best training key recall of 6, 8 and 10, measured
+#: against the movement labels), M_k smoothed (no zero probability for an
+#: unseen key transition) with N_k by cross-validation on the training key
+#: sequences, and the softmin likelihood (τ at one prototype spacing), since
+#: equation 14 barely separates templates. Not blind: the softmin likelihood
+#: had been seen to help on the committed test sequences first (notebook 06
+#: says so); only the replicates, on fresh data, judge it out of sample.
 VARIANTS = {
     "paper": dict(),
     "improved": dict(keys="pauses", key_prior="smoothed", max_memory="auto", likelihood="softmin"),
@@ -133,7 +150,7 @@ STRUCTURED_N = {"silhouette": 6, "markers": 4}
 SYNTHESIS_N = {"silhouette": (1, 4, 8), "markers": (1, 2, 4)}
 REPLICATE_SAMPLES = 5
 REPLICATE_EVERY = 3
-SYNTHESIS_SAMPLES = 20
+SYNTHESIS_SAMPLES = 100
 #: Frames per synthetic routine for Figure 9: the paper's 700 at 25 fps (28 s); 26 s at 50 fps, one routine.
 SYNTHESIS_FRAMES = {"silhouette": 700, "markers": 1300}
 SEED = 20011
@@ -152,26 +169,36 @@ def structured(variant, prototypes, max_memory=None, dataset=None, **overrides):
     return StructuredModel(prototypes=prototypes, epsilon=paper.EPSILON, **kw)
 
 
-def replicate_seeds(name, r):
-    """Independent seeds of replicate r of a data set: (data, prototypes, Monte Carlo, synthesis)."""
+def replicate_seeds(name, r, draw=None):
+    """Independent seeds of replicate r of a data set: (data, prototypes, Monte Carlo, synthesis).
+
+    ``draw`` k (for :func:`monte_carlo_table`) keeps the data and prototype
+    seeds and gives the Monte Carlo and synthesis k-th fresh seeds.
+    """
     ss = np.random.SeedSequence([SEED, datasets.NAMES.index(name), r])
-    return [int(s.generate_state(1)[0]) for s in ss.spawn(4)]
+    seeds = [int(s.generate_state(1)[0]) for s in ss.spawn(4)]
+    if draw is not None:
+        seeds[2:] = [int(np.random.SeedSequence([s, draw]).generate_state(1)[0]) for s in seeds[2:]]
+    return seeds
 
 
 def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLICATE_EVERY,
-              n_synthesis=SYNTHESIS_SAMPLES, synthesis=True):
+              n_synthesis=SYNTHESIS_SAMPLES, synthesis=True, draw=None):
     """The whole pipeline once, from fresh data: every statistic the claims and the table use.
+
+    ``draw`` redraws only the Monte Carlo and the synthetic routines (see
+    :func:`replicate_seeds`).
 
     Returns
     -------
     dict of str to float
-        Ratios and shares (the claims' statistics, keyed ``claim/variant``)
-        and the model sizes (state counts under the three definitions, keys).
+        Ratios and shares (the claims' statistics, keyed ``claim/variant``),
+        the model sizes (state counts under the three definitions, keys) and
+        the Figure 9 diagnosis (grammar, triples in order, restarts, jumps).
     """
-    data_seed, proto_seed, mc_seed, syn_seed = replicate_seeds(name, r)
-    ds = datasets.synthesise(name, data_seed, variability)
+    _, _, mc_seed, syn_seed = replicate_seeds(name, r, draw)
+    ds, protos = _data(name, r, variability)
     s = experiments.SETTINGS[name]
-    protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)
     out = {}
     errors = {}
 
@@ -207,14 +234,25 @@ def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLI
             out[f"fig9_order_N{N}/paper"] = min(order["grammar"], order["order"])
             out[f"fig9_grammar_N{N}"] = order["grammar"]
             out[f"fig9_triples_in_order_N{N}"] = order["order"]
+            out[f"fig9_restart_share_of_errors_N{N}"] = order["restarts"]
+            out[f"fig9_grammar_with_restarts_N{N}"] = order["grammar_with_restarts"]
+            out[f"fig9_jumps_N{N}"] = float(order["n_jumps"])
     return out
+
+
+@functools.lru_cache(maxsize=2)
+def _data(name, r, variability):
+    """Replicate r's data and prototypes (kept for the Monte Carlo draws of the same replicate)."""
+    data_seed, proto_seed, _, _ = replicate_seeds(name, r)
+    ds = datasets.synthesise(name, data_seed, variability)
+    return ds, experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)
 
 
 def _replicate_job(args):
     return args, replicate(*args[:2], **args[2])
 
 
-def run(names=datasets.NAMES, n_replicates=10, n_jobs=None, **kwargs):
+def run(names=datasets.NAMES, n_replicates=10, n_jobs=None, done=None, **kwargs):
     """Replicates 0 .. n_replicates - 1 of each data set, in parallel processes.
 
     Returns
@@ -223,29 +261,53 @@ def run(names=datasets.NAMES, n_replicates=10, n_jobs=None, **kwargs):
         One row per (dataset, replicate, statistic): ``value``. The same
         whatever ``n_jobs`` is: every replicate has its own seeds.
     """
-    import os
-
     import pandas as pd
-    jobs = [(name, r, kwargs) for name in names for r in range(n_replicates)]
-    n_jobs = os.cpu_count() if n_jobs is None else n_jobs
-    if n_jobs > 1:
-        with ProcessPoolExecutor(n_jobs) as pool:
-            results = list(pool.map(_replicate_job, jobs))
-    else:
-        results = [_replicate_job(job) for job in jobs]
+    results = _run_jobs(_study_jobs(names, n_replicates, **kwargs), n_jobs, done)
     rows = [dict(dataset=name, replicate=r, statistic=k, value=v)
             for (name, r, _), stats in results for k, v in stats.items()]
     return pd.DataFrame(rows)
+
+
+def _study_jobs(names, n_replicates, **kwargs):
+    return [(name, r, kwargs) for name in names for r in range(n_replicates)]
+
+
+def _job_key(job):
+    name, r, kwargs = job
+    return name, r, tuple(sorted(kwargs.items()))
+
+
+def _run_jobs(jobs, n_jobs, done=None):
+    """(job, :func:`replicate` of it) for each job (name, r, kwargs), in ``n_jobs`` processes (default: all cores).
+
+    ``done`` maps :func:`_job_key` to results already computed (``main``
+    runs every job of the study, the regularity control and the Monte Carlo
+    check in one pool, so no core idles between them).
+    """
+    import os
+    done = {} if done is None else done
+    todo = [job for job in jobs if _job_key(job) not in done]
+    n_jobs = os.cpu_count() if n_jobs is None else n_jobs
+    if n_jobs > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(min(n_jobs, len(todo))) as pool:
+            fresh = list(pool.map(_replicate_job, todo))
+    else:
+        fresh = [_replicate_job(job) for job in todo]
+    done = {**done, **{_job_key(job): stats for job, stats in fresh}}
+    return [(job, done[_job_key(job)]) for job in jobs]
 
 
 def summarise(per_replicate):
     """``figures/claims.csv``: one row per claim, data set and variant, verdicts by :data:`RULES`.
 
     Columns: claim, dataset, variant, statistic, value (the median over
-    replicates), ci_low, ci_high (the central 95% of them), n_replicates,
-    n_holding (replicates in which the rule holds), verdict.
+    replicates), spread_low, spread_high (their 2.5th and 97.5th
+    percentiles), n_replicates, n_holding (replicates in which the rule
+    holds), holding_low, holding_high (the Clopper-Pearson interval of the
+    probability that it holds in a fresh replicate), verdict.
     """
     import pandas as pd
+    from scipy.stats import binomtest
     table = per_replicate.pivot_table(index=["dataset", "replicate"], columns="statistic", values="value")
     rows = []
     for c in claims():
@@ -265,56 +327,53 @@ def summarise(per_replicate):
             verdict = "fails"
         else:
             verdict = "mixed"
+        ci = binomtest(int(holding), int(values.size)).proportion_ci(HOLDING_CONFIDENCE, method="exact")
         rows.append(dict(claim=c.claim, dataset=c.dataset, variant=c.variant, statistic=c.statistic,
-                         value=median, ci_low=low, ci_high=high, n_replicates=int(values.size),
-                         n_holding=int(holding), verdict=verdict))
+                         value=median, spread_low=low, spread_high=high, n_replicates=int(values.size),
+                         n_holding=int(holding), holding_low=float(ci.low), holding_high=float(ci.high),
+                         verdict=verdict))
     return pd.DataFrame(rows)
 
 
-def monte_carlo_spread(name, r=0, n_repeats=5, n_samples=REPLICATE_SAMPLES, every=REPLICATE_EVERY):
-    """How much of a replicate's Figure 10 ratio is Monte Carlo noise: one replicate, ``n_repeats`` draws.
-
-    Returns
-    -------
-    dict
-        ``ratios`` (paper variant, one per Monte Carlo seed) and their standard deviation.
-    """
-    data_seed, proto_seed, mc_seed, _ = replicate_seeds(name, r)
-    ds = datasets.synthesise(name, data_seed)
-    s = experiments.SETTINGS[name]
-    protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)
-    vlmm = PrototypeVLMM(prototypes=protos, max_memory=5, epsilon=paper.EPSILON).fit(ds.train)
-    sm = structured("paper", protos, dataset=name).fit(ds.train)
-    ratios = []
-    for k in range(n_repeats):
-        def score(model):
-            return predictor_error(model, ds.test, horizon=s.horizon, n_samples=n_samples, every=every,
-                                   rng=np.random.default_rng([mc_seed, k]), progress=False).overall
-        ratios.append(score(sm) / score(vlmm))
-    return dict(ratios=ratios, sd=float(np.std(ratios, ddof=1)))
-
-
+#: Fresh Monte Carlo draws of one replicate in :func:`monte_carlo_table`.
+MONTE_CARLO_DRAWS = 5
 #: The files ``python -m vlmm.claims`` writes into ``figures/`` (no notebook writes them).
 OUTPUTS = ("claims.csv", "replicates.csv", "regularity.csv", "monte_carlo.csv")
 
 
-def monte_carlo_table(per_replicate, names=datasets.NAMES):
-    """:func:`monte_carlo_spread` of replicate 0 beside the spread over replicates, per data set.
+def _monte_carlo_jobs(names, r, n_draws):
+    return [(name, r, dict(draw=k)) for name in names for k in range(n_draws)]
+
+
+def monte_carlo_table(per_replicate, names=datasets.NAMES, r=0, n_draws=MONTE_CARLO_DRAWS, n_jobs=None, done=None):
+    """How much of each claim's spread over replicates is Monte Carlo noise.
+
+    Replicate ``r`` is re-run ``n_draws`` times with the same data and
+    prototypes and fresh Monte Carlo and synthesis draws (``draw`` of
+    :func:`replicate`); the standard deviation of each claim's statistic over
+    those draws is set beside its standard deviation over the replicates.
 
     Returns
     -------
     pandas.DataFrame
-        ``dataset, monte_carlo_sd, replicate_sd, share_of_variance_from_monte_carlo``
-        for the paper's Figure 10 ratio.
+        ``dataset, statistic, monte_carlo_sd, replicate_sd,
+        share_of_variance_from_monte_carlo`` (NaN where the replicates do
+        not vary), one row per claim's statistic.
     """
     import pandas as pd
+    results = _run_jobs(_monte_carlo_jobs(names, r, n_draws), n_jobs, done)
+    draws = pd.DataFrame([dict(dataset=name, draw=kw["draw"], statistic=k, value=v)
+                          for (name, _, kw), stats in results for k, v in stats.items()])
     rows = []
-    for name in names:
-        mc = monte_carlo_spread(name)
-        over = per_replicate[(per_replicate.dataset == name)
-                             & (per_replicate.statistic == "fig10_structured_vs_prototype/paper")]["value"]
-        rows.append(dict(dataset=name, monte_carlo_sd=mc["sd"], replicate_sd=float(over.std(ddof=1)),
-                         share_of_variance_from_monte_carlo=mc["sd"] ** 2 / float(over.var(ddof=1))))
+    for c in claims():
+        key = f"{c.claim}/{c.variant}"
+        if c.dataset not in names or any(row["dataset"] == c.dataset and row["statistic"] == key for row in rows):
+            continue
+        mc = draws[(draws.dataset == c.dataset) & (draws.statistic == key)]["value"].std(ddof=1)
+        over = per_replicate[(per_replicate.dataset == c.dataset) & (per_replicate.statistic == key)]["value"]
+        var = float(over.var(ddof=1))
+        rows.append(dict(dataset=c.dataset, statistic=key, monte_carlo_sd=float(mc), replicate_sd=float(np.sqrt(var)),
+                         share_of_variance_from_monte_carlo=float(mc) ** 2 / var if var > 0 else float("nan")))
     return pd.DataFrame(rows)
 
 
@@ -323,38 +382,71 @@ def monte_carlo_table(per_replicate, names=datasets.NAMES):
 LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
-def regularity(names=datasets.NAMES, levels=LEVELS, r=0, n_jobs=None, per_replicate=None, **kwargs):
-    """The pipeline at each level of performer variability (replicate r's seeds at every level).
+#: Replicates at each level (their seeds are replicates 0 .. n - 1 of the study at every level).
+REGULARITY_REPLICATES = 3
 
-    ``per_replicate`` (:func:`run`'s table) supplies the default level (1)
-    from replicate r instead of computing it again.
+
+def _regularity_jobs(names, levels, n_replicates, skip_default, **kwargs):
+    return [(name, r, dict(kwargs, variability=v, synthesis=False)) for name in names for v in levels
+            for r in range(n_replicates) if not (skip_default and v == 1.0)]
+
+
+def regularity(names=datasets.NAMES, levels=LEVELS, n_replicates=REGULARITY_REPLICATES, n_jobs=None,
+               per_replicate=None, done=None, **kwargs):
+    """The pipeline at each level of performer variability, ``n_replicates`` replicates per level.
+
+    Replicate r has the study's seeds r at every level, so the levels differ
+    in variability only. ``per_replicate`` (:func:`run`'s table) supplies the
+    default level (1) instead of computing it again.
 
     Returns
     -------
     pandas.DataFrame
-        One row per (dataset, variability, statistic): ``value``.
+        One row per (dataset, variability, replicate, statistic): ``value``.
     """
-    import os
-
     import pandas as pd
     reuse = per_replicate is not None and 1.0 in levels
-    jobs = [(name, r, dict(kwargs, variability=v, synthesis=False)) for name in names for v in levels
-            if not (reuse and v == 1.0)]
-    n_jobs = os.cpu_count() if n_jobs is None else n_jobs
-    if n_jobs > 1:
-        with ProcessPoolExecutor(n_jobs) as pool:
-            results = list(pool.map(_replicate_job, jobs))
-    else:
-        results = [_replicate_job(job) for job in jobs]
-    table = pd.DataFrame([dict(dataset=name, variability=kw["variability"], statistic=k, value=v)
-                          for (name, _, kw), stats in results for k, v in stats.items()])
+    jobs = _regularity_jobs(names, levels, n_replicates, reuse, **kwargs)
+    table = pd.DataFrame([dict(dataset=name, variability=kw["variability"], replicate=r, statistic=k, value=v)
+                          for (name, r, kw), stats in _run_jobs(jobs, n_jobs, done) for k, v in stats.items()])
     if reuse:
-        default = per_replicate[(per_replicate.replicate == r) & per_replicate.dataset.isin(names)
+        default = per_replicate[(per_replicate.replicate < n_replicates) & per_replicate.dataset.isin(names)
                                 & ~per_replicate.statistic.str.startswith("fig9")]
-        table = pd.concat([table, default.drop(columns="replicate").assign(variability=1.0)])
-        table = table.sort_values(["dataset", "variability"], kind="stable", key=lambda c: c.map(
-            {n: i for i, n in enumerate(names)}) if c.name == "dataset" else c).reset_index(drop=True)
-    return table
+        table = pd.concat([table, default.assign(variability=1.0)[table.columns]])
+    order = {n: i for i, n in enumerate(names)}
+    return table.sort_values(["dataset", "variability", "replicate"], kind="stable",
+                             key=lambda c: c.map(order) if c.name == "dataset" else c).reset_index(drop=True)
+
+
+def regularity_summary(table):
+    """Each statistic of :func:`regularity` per data set and level: median, min and max over its replicates.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by (dataset, variability, statistic), columns ``median, low, high``.
+    """
+    g = table.groupby(["dataset", "variability", "statistic"])["value"]
+    return g.median().to_frame("median").assign(low=g.min(), high=g.max())
+
+
+def state_distance(table):
+    """Mean |log(ours / paper)| over the paper's state counts, per data set and level (medians over replicates).
+
+    Returns
+    -------
+    pandas.Series
+        Indexed by (dataset, variability).
+    """
+    import pandas as pd
+    summary = regularity_summary(table)["median"]
+    out = {}
+    for name in dict.fromkeys(table.dataset):
+        pairs = [(f"prototype_N{N}_n_states", n) for N, n in paper.PROTOTYPE_STATES[name].items()]
+        pairs += [(f"structured_N{N}_n_states", n) for N, n in paper.STRUCTURED_STATES[name].items()]
+        wide = summary.loc[name].unstack("statistic")
+        out[name] = sum(np.abs(np.log(wide[k] / n)) for k, n in pairs) / len(pairs)
+    return pd.concat(out, names=["dataset"])
 
 
 def calibrated_level(table):
@@ -362,22 +454,17 @@ def calibrated_level(table):
 
     The rule, fixed before the sweep: the paper reports automaton states for
     the prototype VLMM (N = 5, 20) and for M_k (its N values); the calibrated
-    level minimises the mean |log(ours / paper)| over those counts. Only the
-    training side decides; the claims are then read at that level as an
-    out-of-sample check.
+    level minimises the mean |log(ours / paper)| over those counts (each
+    count the median over the level's replicates: :func:`state_distance`).
+    Only the training side decides; the claims are then read at that level
+    as an out-of-sample check.
 
     Returns
     -------
     dict of str to float
     """
-    out = {}
-    for name, g in table.groupby("dataset"):
-        pairs = [(f"prototype_N{N}_n_states", n) for N, n in paper.PROTOTYPE_STATES[name].items()]
-        pairs += [(f"structured_N{N}_n_states", n) for N, n in paper.STRUCTURED_STATES[name].items()]
-        wide = g.pivot_table(index="variability", columns="statistic", values="value")
-        distance = sum(np.abs(np.log(wide[k] / n)) for k, n in pairs) / len(pairs)
-        out[name] = float(distance.idxmin())
-    return out
+    distance = state_distance(table)
+    return {name: float(distance.loc[name].idxmin()) for name in dict.fromkeys(table.dataset)}
 
 
 def main(argv=None):
@@ -385,7 +472,7 @@ def main(argv=None):
 
     Writes ``claims.csv`` (the verdicts), ``replicates.csv`` (every statistic
     of every replicate), ``regularity.csv`` and ``monte_carlo.csv`` (the
-    check of :func:`monte_carlo_spread`) into ``figures/``.
+    check of :func:`monte_carlo_table`) into ``figures/``.
     """
     import argparse
     import time
@@ -397,11 +484,15 @@ def main(argv=None):
     parser.add_argument("--jobs", type=int, default=None)
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
-    per_replicate = run(n_replicates=args.replicates, n_jobs=args.jobs)
+    names = datasets.NAMES
+    jobs = (_study_jobs(names, args.replicates) + _regularity_jobs(names, LEVELS, REGULARITY_REPLICATES, True)
+            + _monte_carlo_jobs(names, 0, MONTE_CARLO_DRAWS))
+    done = {_job_key(job): stats for job, stats in _run_jobs(jobs, args.jobs)}
+    per_replicate = run(n_replicates=args.replicates, done=done)
     _io.write_csv(FIGURES / "replicates.csv", per_replicate)
     _io.write_csv(FIGURES / "claims.csv", summarise(per_replicate))
-    _io.write_csv(FIGURES / "regularity.csv", regularity(n_jobs=args.jobs, per_replicate=per_replicate))
-    _io.write_csv(FIGURES / "monte_carlo.csv", monte_carlo_table(per_replicate))
+    _io.write_csv(FIGURES / "regularity.csv", regularity(per_replicate=per_replicate, done=done))
+    _io.write_csv(FIGURES / "monte_carlo.csv", monte_carlo_table(per_replicate, done=done))
     print(f"claims: {args.replicates} replicates of each data set and the regularity control "
           f"in {time.perf_counter() - t0:.0f} s")
     return 0

@@ -14,7 +14,8 @@ import numpy as np
 import pandas as pd
 
 from . import experiments, paper
-from .claims import RULES, calibrated_level, claims
+from .claims import (LEVELS, REGULARITY_REPLICATES, RULES, SYNTHESIS_SAMPLES, calibrated_level, claims,
+                     regularity_summary)
 from .data import datasets
 from .paths import COMMITTED_FIGURES
 
@@ -52,28 +53,43 @@ def _range(per_replicate, name, statistic):
     return f"{v.min():.0f}–{v.max():.0f}" if v.size else "–"
 
 
+def _regularity_at(summary, name, v, statistic, digits=0):
+    """A statistic of the regularity control at level v: "median [min–max]" over its replicates."""
+    r = summary.loc[(name, v, statistic)]
+    return f"{r['median']:.{digits}f} [{r['low']:.{digits}f}–{r['high']:.{digits}f}]"
+
+
+def _calibration(level, name):
+    """Where the calibrated level lies in the sweep (at an end it is not bracketed)."""
+    edge = " (the end of the sweep: not bracketed)" if level[name] in (LEVELS[0], LEVELS[-1]) else ""
+    return f"the calibrated variability {level[name]:g}{edge}"
+
+
+#: The state count compared with the paper's: the PFSA's states Q (Section 2.2: "Q is a finite set
+#: of model states. Each state corresponds to a token string of length at most N"). Tree nodes and
+#: leaves are shown beside it, for readers who count differently, but do not decide the verdict.
+STATES_RULE = "'same' when our automaton states |Q| equal the paper's; tree nodes and leaves shown, not judged"
+
+
 def _sizes(rows, folder):
     states = _read(folder, "fig03_states.csv")
     structured_states = _read(folder, "fig08_states.csv")
     structure = _read(folder, "fig05_structure.csv")
     per_replicate = _read(folder, "replicates.csv")
     regularity = _read(folder, "regularity.csv")
+    summary = regularity_summary(regularity)
     level = calibrated_level(regularity)
-
-    def at(name, v, statistic):
-        g = regularity[(regularity.dataset == name) & (regularity.variability == v)
-                       & (regularity.statistic == statistic)]
-        return float(g["value"].iloc[0])
+    n = REGULARITY_REPLICATES
 
     for r in states.itertuples():
         key = f"prototype_N{r.N}_n_states"
-        why = (f"three definitions (automaton states / tree nodes / leaves); over 10 replicates |Q| "
-               f"{_range(per_replicate, r.dataset, key)}; with identical repetitions (variability 0) "
-               f"{at(r.dataset, 0.0, key):.0f}; at the calibrated variability {level[r.dataset]:g}, "
-               f"{at(r.dataset, level[r.dataset], key):.0f}")
+        why = (f"ours: automaton states |Q| / tree nodes / leaves; {STATES_RULE}. Over 10 replicates |Q| "
+               f"{_range(per_replicate, r.dataset, key)}; with identical repetitions (variability 0, {n} "
+               f"replicates) {_regularity_at(summary, r.dataset, 0.0, key)}; at "
+               f"{_calibration(level, r.dataset)}, {_regularity_at(summary, r.dataset, level[r.dataset], key)}")
         _row(rows, f"prototype VLMM states, N = {r.N}", r.dataset, r.paper_n_states,
              f"{r.n_states} / {r.n_contexts} / {r.n_leaves}",
-             "same" if r.paper_n_states in (r.n_states, r.n_contexts, r.n_leaves) else "differs", why)
+             "same" if r.paper_n_states == r.n_states else "differs", why)
     for r in structure.itertuples():
         _row(rows, "key prototypes (keys)", r.dataset, r.paper_key_prototypes, f"{r.key_prototypes} ({r.keys})",
              "same" if r.keys == r.paper_key_prototypes else "differs",
@@ -83,16 +99,18 @@ def _sizes(rows, folder):
              "follows from the keys")
     for r in structured_states.itertuples():
         key = f"structured_N{r.N}_n_states"
-        why = (f"over 10 replicates |Q| {_range(per_replicate, r.dataset, key)}; variability 0: "
-               f"{at(r.dataset, 0.0, key):.0f}; calibrated ({level[r.dataset]:g}): "
-               f"{at(r.dataset, level[r.dataset], key):.0f}")
+        why = (f"as above; over 10 replicates |Q| {_range(per_replicate, r.dataset, key)}; variability 0: "
+               f"{_regularity_at(summary, r.dataset, 0.0, key)}; at {_calibration(level, r.dataset)}: "
+               f"{_regularity_at(summary, r.dataset, level[r.dataset], key)}")
         _row(rows, f"structured M_k states, N = {r.N}", r.dataset, r.paper_n_states,
              f"{r.n_states} / {r.n_contexts} / {r.n_leaves}",
-             "same" if r.paper_n_states in (r.n_states, r.n_contexts, r.n_leaves) else "differs", why)
+             "same" if r.paper_n_states == r.n_states else "differs", why)
 
 
-PAPER_SAYS = {"substantially better": "< 1 ('substantially better')", "better": "< 1 ('consistently better')",
-              "consistently better": "≥ 0.9 of T ('consistently')", "correct progression": "correct progression",
+#: What the paper says, with the rule that reads it (the rule's full text is in the ``why``).
+PAPER_SAYS = {"substantially better": "'substantially better' (ratio ≤ 0.9)",
+              "better": "'consistently better' (ratio < 1)",
+              "consistently better": "'consistently' (≥ 0.9 of T)", "correct progression": "correct progression",
               "random order": "random order"}
 
 
@@ -101,62 +119,117 @@ def _claims(rows, folder):
     per_replicate = _read(folder, "replicates.csv")
     diagnosis = _read(folder, "fig10_diagnosis.csv").set_index(["dataset", "variant"])
     regularity = _read(folder, "regularity.csv")
+    summary = regularity_summary(regularity)
     level = calibrated_level(regularity)
     rule_of = {(c.claim, c.dataset, c.variant): c.rule for c in claims()}
     for r in table.itertuples():
         rule = rule_of[(r.claim, r.dataset, r.variant)]
-        ours = f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}]; {r.n_holding}/{r.n_replicates}"
+        ours = (f"{r.value:.3f} [{r.spread_low:.3f}, {r.spread_high:.3f}]; holds in {r.n_holding}/{r.n_replicates} "
+                f"(95% CI {r.holding_low:.2f}–{r.holding_high:.2f})")
         why = f"rule: {RULES[rule].text}"
         if r.claim.startswith("fig10") and r.verdict != "holds" and (r.dataset, r.variant) in diagnosis.index:
             d = diagnosis.loc[(r.dataset, r.variant)]
-            why += (f". Diagnosis (notebook 06): the true next key has P_Mk = 0 in {100 * d.true_next_key_zero:.0f}% "
-                    f"of test frames, the best template leads to it in {100 * d.argmax_right:.0f}%; told the next "
-                    f"key (an oracle) the ratio would be {d.oracle_ratio:.2f}")
+            why += (f". Diagnosis (notebook 06, one run on the committed data, not the replicates): the true next "
+                    f"key has P_Mk = 0 in {100 * d.true_next_key_zero:.0f}% of test frames, the best template "
+                    f"leads to it in {100 * d.argmax_right:.0f}%; told the next key (an oracle) the ratio would "
+                    f"be {d.oracle_ratio:.2f} instead of {d.ratio:.2f}")
         if r.claim.startswith("fig9"):
             N = r.claim.removeprefix("fig9_order_N")
             med = lambda k: per_replicate[(per_replicate.dataset == r.dataset)  # noqa: E731
                                           & (per_replicate.statistic == k)]["value"].median()
             why += (f". Medians over replicates: {med(f'fig9_grammar_N{N}'):.2f} of movement changes follow the "
-                    f"grammar, {med(f'fig9_triples_in_order_N{N}'):.2f} of judged triples the routine's order")
-        g = regularity[(regularity.dataset == r.dataset) & (regularity.statistic == f"{r.claim}/{r.variant}")]
-        if not g.empty:
-            v = g.set_index("variability")["value"]
-            why += (f". Regularity control: {v.get(level[r.dataset], np.nan):.3f} at the calibrated variability "
-                    f"{level[r.dataset]:g}, {v.get(1.0, np.nan):.3f} at the default")
+                    f"grammar, {med(f'fig9_triples_in_order_N{N}'):.2f} of judged triples the routine's order, "
+                    f"{med(f'fig9_jumps_N{N}'):.0f} direct key jumps per {SYNTHESIS_SAMPLES} routines")
+            restarts = med(f"fig9_restart_share_of_errors_N{N}")
+            if r.verdict != "holds" and rule == "correct progression" and np.isfinite(restarts):
+                why += (f"; {100 * restarts:.0f}% of the changes off the grammar are the routine starting again "
+                        f"(last movement → first), which no training sequence shows: counting those as "
+                        f"grammatical (a diagnosis, not the rule) gives "
+                        f"{med(f'fig9_grammar_with_restarts_N{N}'):.3f}")
+        key = f"{r.claim}/{r.variant}"
+        if (r.dataset, 1.0, key) in summary.index:
+            why += (f". Regularity control ({REGULARITY_REPLICATES} replicates per level, median [min–max]): "
+                    f"{_regularity_at(summary, r.dataset, level[r.dataset], key, 3)} at "
+                    f"{_calibration(level, r.dataset)}, {_regularity_at(summary, r.dataset, 1.0, key, 3)} "
+                    f"at the default")
         quantity = r.claim.replace("_", " ") + ("" if r.variant == "paper" else f" ({r.variant})")
         _row(rows, quantity, r.dataset, PAPER_SAYS[rule], ours, r.verdict, why)
 
 
-#: Rules for the real recordings (one performance each, so one run: no interval).
+_RATIO_INTERVAL = ("its interval (the 95% paired block bootstrap over test time, blocks of one horizon, widened to "
+                   "the range of the ratios of independent Monte Carlo runs) lies below 1: holds; above 1: fails; "
+                   "holds 1: inconclusive; not applicable when the two make the same prediction from every test "
+                   "frame (they are one model)")
+#: Rules for the real recordings. Each is one performance: the intervals come from resampling its
+#: test part and redrawing the Monte Carlo (:mod:`vlmm.uncertainty`), and every choice of model is
+#: made on the training part.
 REAL_RULES = {
-    "vlmm_vs_first_order": "the prototype VLMM's mean E_T over the horizon is below the first-order model's",
-    "structured_vs_vlmm": "the structured model's mean E_T is below the prototype VLMM's",
-    "foot_strike": "the best behaviour model's error in the time to the next foot strike is below the "
-                   "constant-cadence baseline's (the better of its two versions)",
+    "vlmm_vs_first_order": "the ratio of the prototype VLMM's mean E_T over the horizon to the first-order "
+                           f"model's is below 1: {_RATIO_INTERVAL}",
+    "structured_vs_vlmm": f"the ratio of the structured model's mean E_T to the prototype VLMM's is below 1: "
+                          f"{_RATIO_INTERVAL}",
+    "foot_strike": "the behaviour model chosen on training data (the lowest error in the time to the next foot "
+                   "strike on the last 30% of the training part, models fitted on the rest) predicts the next "
+                   "strike with a lower mean absolute error than the constant-cadence baseline chosen the same "
+                   "way: the 95% paired bootstrap interval over test strikes of the difference in error lies "
+                   "below 0: holds; above 0: fails; holds 0: inconclusive",
 }
 
 
+def real_verdicts(comparisons):
+    """The real-motion rows, called by :data:`REAL_RULES` from ``figures/fig14_comparisons.csv``.
+
+    Parameters
+    ----------
+    comparisons : pandas.DataFrame
+        One row per comparison: ``dataset, comparison`` (a key of
+        :data:`REAL_RULES`), ``model, baseline, value`` (a ratio, or a
+        difference in ms), ``low, high`` (its bootstrap interval), ``mc_low,
+        mc_high`` (the range over Monte Carlo runs; NaN if none), ``n_runs``,
+        ``closer, farther, n_events`` (per event, for events), ``identical``
+        and, optionally, ``same_share`` (of test frames with the same predictions).
+
+    Returns
+    -------
+    list of dict
+        ``quantity, dataset, ours, verdict, why`` per comparison.
+    """
+    from .uncertainty import interval_verdict
+    out = []
+    for r in comparisons.itertuples():
+        rule = REAL_RULES[r.comparison]
+        identical = bool(r.identical)
+        if r.comparison == "foot_strike":
+            low, high = r.low, r.high
+            verdict = interval_verdict(low, high, 0.0, identical=identical)
+            ours = (f"{r.model} − {r.baseline}: {r.value:+.1f} ms [{low:+.1f}, {high:+.1f}]; closer at "
+                    f"{int(r.closer)} of {int(r.n_events)} strikes")
+            why = (f"beyond the paper, {int(r.n_events)} test strikes (few: one short recording), both "
+                   f"methods chosen on training data; rule: {rule}")
+        else:
+            runs = [v for v in (r.mc_low, r.mc_high) if np.isfinite(v)]
+            low, high = min([r.low] + runs), max([r.high] + runs)
+            verdict = interval_verdict(low, high, 1.0, identical=identical)
+            ours = (f"ratio {r.value:.3f} (the same model)" if identical else
+                    f"ratio {r.value:.3f} [{low:.3f}, {high:.3f}]")
+            share = getattr(r, "same_share", np.nan)
+            same = (f"; the two make the same prediction from {share:.0%} of the test frames"
+                    if np.isfinite(share) and share > 0 else "")
+            why = (f"beyond the paper, one recording; bootstrap [{r.low:.3f}, {r.high:.3f}], "
+                   f"{int(r.n_runs)} Monte Carlo runs {r.mc_low:.3f}–{r.mc_high:.3f}{same}; rule: {rule}")
+            if identical:
+                why = (f"not applicable: {r.model} and {r.baseline} made the same prediction from every test "
+                       f"frame with the same random numbers: they are one model"
+                       + (" (N = 1, chosen on training data, is the first-order model)"
+                          if str(r.model).endswith("N=1") else "") + f"; rule: {rule}")
+        out.append(dict(quantity=f"real motion: {r.comparison.replace('_', ' ')}", dataset=r.dataset, ours=ours,
+                        verdict=verdict, why=why))
+    return out
+
+
 def _real_motion(rows, folder):
-    curves = _read(folder, "fig14_real_motion.csv")
-    overall = curves.groupby(["dataset", "model"])["mean"].mean()
-    for name in dict.fromkeys(curves.dataset):
-        models = list(dict.fromkeys(curves[curves.dataset == name].model))
-        first = overall[(name, "first-order")]
-        vlmm = overall[(name, next(m for m in models if m.startswith("prototype VLMM")))]
-        structured = overall[(name, "structured")]
-        for rule, (ours, ok) in {"vlmm_vs_first_order": (vlmm / first, vlmm < first),
-                                 "structured_vs_vlmm": (structured / vlmm, structured < vlmm)}.items():
-            _row(rows, f"real motion: {rule.replace('_', ' ')}", name, "(not measured)", f"ratio {ours:.3f}",
-                 "holds" if ok else "fails", f"beyond the paper, one recording; rule: {REAL_RULES[rule]}")
-    strikes = _read(folder, "fig14_foot_strike.csv").set_index("method")["mae_ms"]
-    cadence = min(v for m, v in strikes.items() if m.startswith("constant cadence"))
-    models = {m: v for m, v in strikes.items() if not m.startswith(("constant cadence", "detector"))}
-    best = min(models, key=models.get)
-    _row(rows, "real motion: foot strike", "gait", "(not measured)",
-         f"{best} {models[best]:.1f} ms, constant cadence {cadence:.1f} ms",
-         "holds" if models[best] < cadence else "fails",
-         f"beyond the paper, {int(_read(folder, 'fig14_foot_strike.csv').n_events.iloc[0])} test strikes; rule: "
-         f"{REAL_RULES['foot_strike']}")
+    for r in real_verdicts(_read(folder, "fig14_comparisons.csv")):
+        _row(rows, r["quantity"], r["dataset"], "(not measured)", r["ours"], r["verdict"], r["why"])
 
 
 def _measured_claims(rows, folder):

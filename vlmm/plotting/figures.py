@@ -403,3 +403,51 @@ def humanoid_strip(images, ax, labels=None):
         w = images[0].shape[1]
         for k, lab in enumerate(labels):
             ax.text((k + 0.5) * w, images[0].shape[0] - 8, lab, ha="center", fontsize=7, color="0.3")
+
+
+def regularity(table, paper_states, ratios):
+    """The regularity control: state counts and ratios against performer variability, per data set.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        ``figures/regularity.csv`` (:func:`vlmm.claims.regularity`).
+    paper_states : dict of str to dict of int to int
+        The paper's prototype VLMM state counts per data set and N (dotted lines).
+    ratios : list of str
+        The ratio statistics drawn in the right panel.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Medians over the replicates of each level, bars from their smallest to their largest.
+    """
+    from ..claims import regularity_summary
+    summary = regularity_summary(table)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+
+    def draw(ax, name, statistic, **kw):
+        s = summary.xs(statistic, level="statistic").loc[name]
+        line = ax.errorbar(s.index, s["median"], yerr=[s["median"] - s["low"], s["high"] - s["median"]],
+                           capsize=2, lw=1, **kw)
+        return line.lines[0].get_color()
+
+    for name, marker in (("silhouette", "o"), ("markers", "s")):
+        for N, n in paper_states[name].items():
+            color = draw(axes[0], name, f"prototype_N{N}_n_states", marker=marker, label=f"{name}, N = {N}")
+            axes[0].axhline(n, ls=":", lw=0.8, color=color)
+        for statistic, ls in zip(ratios, ("-", "--", ":")):
+            claim, variant = statistic.split("/")
+            draw(axes[1], name, statistic, marker=marker, ls=ls, label=f"{name}: {claim[:5]} ({variant})")
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("performer variability (1 = default data)")
+    axes[0].set_ylabel("prototype VLMM states (dotted: paper)")
+    axes[1].axhline(1, color="0.5", lw=0.8)
+    axes[1].set_xlabel("performer variability")
+    axes[1].set_ylabel("ratio of mean E_T")
+    axes[0].legend(fontsize=7, frameon=False)
+    axes[1].legend(fontsize=6.5, frameon=False)
+    fig.suptitle("Regularity control: state counts and the Figure 4 / Figure 10 ratios against how variable the "
+                 "performer is (median, min-max over replicates)", fontsize=9)
+    fig.tight_layout()
+    return fig
