@@ -123,6 +123,26 @@ def run(library, data, n_symbols, max_memory, epsilon=None, repeat=1, score=Fals
     return out
 
 
+def fold_overlap(train, test, n, cv=5):
+    """Shares of n-grams already seen: of each held-out fold in the other folds, and of the test in training.
+
+    The folds are ``epsilon="auto"``'s for one sequence: ``cv`` contiguous
+    blocks. Where the first share is well above the second, cross-validation
+    scores text the model has in effect already seen (near-duplicate
+    passages in different folds), and so favours a small ε.
+    """
+    def grams(b):
+        return [b[i:i + n] for i in range(len(b) - n + 1)]
+    cuts = [len(train) * f // cv for f in range(cv + 1)]
+    folds = [train[cuts[f]:cuts[f + 1]] for f in range(cv)]
+    in_folds = []
+    for f in range(cv):
+        others = set().union(*(grams(folds[h]) for h in range(cv) if h != f))
+        in_folds.append(np.mean([g in others for g in grams(folds[f])]))
+    seen = set(grams(train))
+    return float(np.mean(in_folds)), float(np.mean([g in seen for g in grams(test)]))
+
+
 def save_source_data(path, src, n_train, n_test, rng, n_sequences=10):
     train = src.generate(n_train // n_sequences, rng=rng, n_sequences=n_sequences)
     test = src.generate(n_test // n_sequences, rng=rng, n_sequences=n_sequences) if n_test else []
@@ -310,6 +330,17 @@ def main():
         cost = (f"; cost {ratio:.1f}x the fit at the chosen ε, {ratio_default:.1f}x the fit at "
                 f"ε=1e-4 (**{met}**)" if name.startswith("variable") else "")
         lines.append(f"- {name}, {sm}: gap {gap:+.4f} (**{'met' if gap <= 0.002 else 'not met'}**){cost}")
+    lines += ["", "Why Witten-Bell's choice misses on the text (measured): the licences repeat one "
+              "another's passages, so a contiguous fold of the training text is much more often already "
+              "seen in the other folds than the held-out GFDL half is in the training text. Shares of "
+              "n-grams seen before:", "", "| n | held-out fold in the other folds | test in training |",
+              "|---|---|---|"]
+    for n in (8, 12, 20):
+        in_folds, in_train = fold_overlap(train_b, test_b, n)
+        lines.append(f"| {n} | {in_folds:.3f} | {in_train:.3f} |")
+    lines += ["", "Cross-validation therefore rewards memorising (a small ε) more than the test does; "
+              "Kneser-Ney's discounting is less hurt by it. Folds that keep near-duplicates together "
+              "would need document boundaries, which one byte sequence does not have."]
     _io.write_text(args.out, "\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -356,32 +356,78 @@ def key_poses(axes, model):
         ax.axis("off")
 
 
+def key_layout(probs, radius=3.0):
+    """Positions for the keys of a first-order M_k so that few arrows cross.
+
+    The key joined to the most others, if it is joined to at least half of
+    them and no other key to as many (the neutral pose of a routine,
+    typically), goes in the centre; the rest go round a circle, each
+    next to the key it is most strongly joined to (a greedy path, starting
+    from the key with the fewest links, ties to the lower index).
+
+    Parameters
+    ----------
+    probs : ndarray, shape (n, n)
+        P_Mk(k_j | k_i).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
+    n = probs.shape[0]
+    w = probs + probs.T
+    links = (w > 0).sum(axis=1) - (np.diag(w) > 0)
+    unique_max = np.sum(links == links.max()) == 1
+    hub = int(np.argmax(links)) if n > 3 and unique_max and links.max() >= (n - 1) / 2 else -1
+    ring = [k for k in range(n) if k != hub]
+    order = []
+    if ring:
+        inner = w[np.ix_(ring, ring)].copy()
+        np.fill_diagonal(inner, 0.0)
+        at = int(np.argmin((inner > 0).sum(axis=1)))
+        left = set(range(len(ring))) - {at}
+        order = [at]
+        while left:
+            nxt = max(sorted(left), key=lambda k: inner[at, k])
+            order.append(nxt)
+            left.discard(nxt)
+            at = nxt
+    pos = np.zeros((n, 2))
+    angle = np.pi / 2 - 2 * np.pi * np.arange(len(order)) / max(len(order), 1)
+    for a, k in zip(angle, order):
+        pos[ring[k]] = radius * np.cos(a), radius * np.sin(a)
+    return pos
+
+
 def draw_key_model(ax, model, min_prob=0.0, radius=3.0, pose_size=1.1):
     """The whole first-order M_k of a (silhouette) structured model, keys drawn as poses.
 
-    Each key is a node showing its pose (its slowest key prototype); each
-    arrow k_i → k_j is the atomic behaviour α_ij, labelled with
-    P_Mk(k_j | k_i) and its number of templates. Meant for ``max_memory=1``,
-    where every state's memory is one key.
+    Each key is a node showing its pose (its slowest key prototype), laid
+    out by :func:`key_layout`; each arrow k_i → k_j is the atomic behaviour
+    α_ij, labelled with P_Mk(k_j | k_i) and, in brackets, its number of
+    templates. Meant for ``max_memory=1``, where every state's memory is one key.
     """
     hl = model.key_model_
     C = model.prototypes_.configuration
     n = len(model.keys_)
-    angle = np.pi / 2 - 2 * np.pi * np.arange(n) / n
-    pos = np.column_stack([radius * np.cos(angle), radius * np.sin(angle)])
+    probs = np.array([hl.emission_probs(hl.state_index((i,))) for i in range(n)])
+    pos = key_layout(probs, radius)
+    rad = 0.25
     for i in range(n):
-        g = hl.emission_probs(hl.state_index((i,)))
-        for j in np.flatnonzero(g > min_prob):
+        for j in np.flatnonzero(probs[i] > min_prob):
+            if i == j:
+                continue
             (x0, y0), (x1, y1) = pos[i], pos[j]
-            ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle="arc3,rad=0.18", arrowstyle="-|>",
-                                         mutation_scale=10, lw=0.8 + 2.5 * g[j], color="0.45",
-                                         shrinkA=34, shrinkB=34))
-            dx, dy = x1 - x0, y1 - y0
+            ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={rad}", arrowstyle="-|>",
+                                         mutation_scale=10, lw=0.8 + 2.5 * probs[i, j], color="0.45",
+                                         shrinkA=30, shrinkB=30))
             ab = model.atomic_behaviours_.get((i, int(j)))
-            n_tpl = f", {len(ab.templates)} tpl" if ab is not None else ""
-            ax.text((x0 + x1) / 2 + 0.17 * dy, (y0 + y1) / 2 - 0.17 * dx, f"α{i + 1}{j + 1}: {g[j]:.2f}{n_tpl}",
-                    ha="center", va="center", fontsize=7,
-                    bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.9))
+            n_tpl = f" ({len(ab.templates)})" if ab is not None else ""
+            # The middle of the arc3 curve: half the control point's offset from the chord's midpoint.
+            dx, dy = x1 - x0, y1 - y0
+            ax.text((x0 + x1) / 2 + 0.5 * rad * dy, (y0 + y1) / 2 - 0.5 * rad * dx, f"{probs[i, j]:.2f}{n_tpl}",
+                    ha="center", va="center", fontsize=6.5,
+                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))
     for i, members in enumerate(model.keys_):
         contour = C[members[0]].reshape(-1, 2)
         centred = (contour - contour.mean(axis=0)) * np.array([1.0, -1.0]) * pose_size / 0.45
