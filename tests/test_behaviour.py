@@ -61,6 +61,26 @@ def test_prototypes_are_reproducible_and_never_empty():
     assert np.bincount(a.assign(X), minlength=3).min() > 0
 
 
+def test_prototypes_do_not_depend_on_the_thread_count():
+    """What make (OMP_NUM_THREADS=1) and a plain Jupyter kernel (all cores) compute is the same, to the bit.
+
+    Without a limit inside ``fit``, scikit-learn's k-means sums its centres per
+    thread and the silhouettes' prototypes differ in the last bit between one
+    and two threads; the prototype cache (``experiments.prototypes_for``) has
+    no thread count in its key and relies on this.
+    """
+    import sklearn.cluster  # noqa: F401  (loads the OpenMP runtime, so that the limits below reach it)
+    from threadpoolctl import threadpool_limits
+    ds = datasets.load("silhouette")
+    s = experiments.SETTINGS["silhouette"]
+    fits = []
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads):
+            fits.append(experiments.prototypes_for(ds, cache=False).vectors)
+    np.testing.assert_array_equal(fits[0], fits[1])
+    assert fits[0].shape == (s.n_prototypes, 2 * ds.dim)
+
+
 def test_collapse_repeats():
     tokens, frames = collapse_repeats(np.array([2, 2, 2, 0, 1, 1, 2]))
     assert tokens.tolist() == [2, 0, 1, 2] and frames.tolist() == [0, 3, 4, 6]

@@ -129,6 +129,69 @@ def test_bad_input(fitted):
             call()
 
 
+# ------------------------------------------------------------ issue 9's snippet
+# The example the interface was designed from, as written in issue 9 (``path``
+# is the one name it leaves to the reader).
+SNIPPET = """
+from vlmm import PrototypeVLMM, StructuredModel, predictor_error, datasets
+
+d = datasets.load("silhouette")
+train = [s.C for s in d.train]                      # list of (n_frames, d) arrays; Sequence objects are accepted too
+m1 = PrototypeVLMM(n_prototypes=71, lam=10, max_memory=5, epsilon=1e-4, rng=0).fit(train)
+m2 = StructuredModel(n_prototypes=71, lam=10, max_memory=6, epsilon=1e-4, rng=0).fit(train)
+protos = m1.prototypes_                             # fitted Prototypes; either model also accepts prototypes=protos instead of n_prototypes/lam
+for m in (m1, m2):
+    C = m.generate(200, rng=0, mode="stochastic")   # (200, d) configuration vectors at the data frame rate; mode="ml" too
+    fut = m.predict(d.test[0].C[:300], horizon=20, n_samples=8, rng=0)   # (8, 20, d): futures after the last given frame
+    ml = m.extrapolate(d.test[0].C[:300], horizon=20)                     # (20, d): the maximum-likelihood future
+    err = predictor_error(m, d.test, horizon=20, n_samples=8, rng=0)      # PredictionError, same for both models
+    m.save(path); type(m).load(path)                                      # versioned JSON (+ arrays), refuses malformed files
+"""  # noqa: E501  (verbatim)
+
+
+@pytest.mark.parametrize("name", ["silhouette", "markers"])
+def test_issue_9_snippet_runs_as_written(name, tmp_path):
+    from vlmm import PredictionError
+    from vlmm.behaviour import FLICKER_LIMIT
+
+    scope = {"path": tmp_path / "model.json"}
+    exec(SNIPPET.replace('"silhouette"', repr(name)), scope)
+    d, m1, m2 = scope["d"], scope["m1"], scope["m2"]
+    assert type(m2).load(scope["path"]).to_dict() == m2.to_dict()   # the last model the loop saved
+    assert scope["C"].shape == (200, d.dim) and scope["fut"].shape == (8, 20, d.dim)
+    assert scope["ml"].shape == (20, d.dim) and isinstance(scope["err"], PredictionError)
+    assert scope["protos"] is m1.prototypes_
+    # The default derivative window is chosen by the replication's flicker rule, not the noisy central difference.
+    tried = m1.window_selection_
+    assert m1.window_ == tried["window"].iloc[-1] and tried["flicker"].iloc[-1] < FLICKER_LIMIT
+    assert (tried["flicker"].iloc[:-1] >= FLICKER_LIMIT).all()
+
+
+@pytest.mark.parametrize("name", ["silhouette", "markers"])
+def test_default_window_is_the_replications(name):
+    """With the paper's settings and the data set's seed, ``window="auto"`` makes exactly the notebooks' prototypes."""
+    from vlmm import datasets, experiments
+    ds = datasets.load(name)
+    s = experiments.SETTINGS[name]
+    model = PrototypeVLMM(n_prototypes=s.n_prototypes, lam=s.lam, rng=s.seed, max_memory=1)
+    assert model.window == "auto"
+    model.fit(ds.train)
+    assert model.window_ == s.window
+    np.testing.assert_array_equal(model.prototypes_.vectors, experiments.prototypes_for(ds).vectors)
+    # "auto" stays the setting, so a saved model reloads to the same settings.
+    assert model.settings()["window"] == "auto" and PrototypeVLMM.from_dict(model.to_dict()).window_ == s.window
+
+
+def test_window_setting_is_checked():
+    with pytest.raises(ValueError, match="window must be 'auto', None or an odd integer"):
+        PrototypeVLMM(n_prototypes=5, lam=1, window="best")
+    with pytest.raises(ValueError, match="odd"):
+        PrototypeVLMM(n_prototypes=5, lam=1, window=4)
+    assert PrototypeVLMM(n_prototypes=5, lam=1, window=None).window is None
+    with pytest.raises(NotFittedError):
+        PrototypeVLMM(n_prototypes=5, lam=1).window_
+
+
 # ------------------------------------------------------------------- layering
 def _module_names(tree, package):
     """The names a file binds to modules (``import a.b as m``, ``from . import m``)."""

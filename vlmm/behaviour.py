@@ -43,10 +43,15 @@ from .interpolation import hermite
 from .prediction import (MAX_TOKENS, Continuations, append_tokens, as_sequences, interval_tables, knot_times,
                          online_tokens, predicted_frames)
 from .prototypes import Prototypes, collapse_repeats
+from .tuning import smallest_window
 from .vlmm import VLMM
 
 FORMAT = "vlmm-behaviour-model"
 VERSION = 1
+#: The derivative windows ``window="auto"`` tries, smallest first (odd, 3 to 31 frames).
+WINDOWS = tuple(range(3, 32, 2))
+#: The flicker rule's limit: the share of tokens that return at once to the one before last.
+FLICKER_LIMIT = 0.03
 # Prototypes a chain of the prototype VLMM starts with; it grows by half its
 # length (at least this many) until it covers the horizon. At the typical 1-3
 # frames between prototypes, 16 cover most horizons of a second or less at once.
@@ -76,6 +81,14 @@ class Knots:
     template_frames: np.ndarray = None
 
 
+def _check_window_setting(window):
+    if isinstance(window, str):
+        if window != "auto":
+            raise ValueError(f"window must be 'auto', None or an odd integer >= 3, got {window!r}")
+        return window
+    return check_window(window)
+
+
 def _check_rng_setting(rng):
     if rng is None or isinstance(rng, np.random.Generator):
         return rng
@@ -92,9 +105,16 @@ class BehaviourModel:
         Number of prototypes (71 for the paper's silhouettes, 87 for its markers).
     lam : float, optional
         λ of equation 2 (10 and 30 in the paper).
-    window : int or None
-        Savitzky-Golay window for Ċ (:func:`vlmm.configuration.derivative`);
-        None is the central difference.
+    window : "auto", int or None
+        Savitzky-Golay window for Ċ (:func:`vlmm.configuration.derivative`).
+        ``"auto"`` (the default) chooses it on the training data by the
+        replication's rule (notebook 02): the smallest odd window of
+        :data:`WINDOWS` whose trial prototypes (one k-means restart, the
+        model's seed) give fewer than :data:`FLICKER_LIMIT` immediate returns
+        a→b→a (:func:`vlmm.tuning.smallest_window`); with the paper's
+        settings it picks 7 frames for the silhouettes and 13 for the markers,
+        what every notebook uses. None is the central difference, which
+        leaves 14-34% flicker on our data.
     rng : int, numpy.random.Generator or None
         Seed of ``fit``'s random draws (the prototypes' k-means). A Generator
         is copied at each ``fit``, so refitting gives the same model.
@@ -103,11 +123,19 @@ class BehaviourModel:
         ``n_prototypes``, ``lam`` and ``window`` out, or give their values).
     n_init : int
         k-means restarts for the prototypes.
+
+    Attributes (after fit)
+    ----------------------
+    window_ : int or None
+        The derivative window in use (the prototypes').
+    window_selection_ : pandas.DataFrame
+        Only when ``window="auto"`` chose it: ``window, tokens, flicker`` for
+        each window tried.
     """
 
     _fitted_names = ("prototypes_",)
 
-    def __init__(self, n_prototypes=None, lam=None, window=None, rng=None, prototypes=None, n_init=5):
+    def __init__(self, n_prototypes=None, lam=None, window="auto", rng=None, prototypes=None, n_init=5):
         self.n_init = check_int(n_init, "n_init", minimum=1)
         self.rng = _check_rng_setting(rng)
         self.prototypes = prototypes
@@ -121,14 +149,16 @@ class BehaviourModel:
             given = dict(n_prototypes=n_prototypes, lam=lam, window=window)
             theirs = dict(n_prototypes=prototypes.n_prototypes, lam=prototypes.lam, window=prototypes.window)
             for name, value in given.items():
-                if value is not None and value != theirs[name]:
+                if value not in (None, "auto") and value != theirs[name]:
                     raise ValueError(f"{name}={value} differs from the given prototypes' {theirs[name]}")
-            n_prototypes, lam, window = theirs.values()
+            n_prototypes, lam = theirs["n_prototypes"], theirs["lam"]
+            if window != "auto":  # "auto" stays the setting; window_ says what the prototypes use
+                window = theirs["window"]
         elif n_prototypes is None or lam is None:
             raise ValueError("give n_prototypes and lam (or fitted prototypes=)")
         self.n_prototypes = check_int(n_prototypes, "n_prototypes", minimum=1)
         self.lam = check_float(lam, "lam", minimum=1e-12)
-        self.window = check_window(window)
+        self.window = _check_window_setting(window)
 
     # ------------------------------------------------------------------ fitting
     def fit(self, sequences):
@@ -147,16 +177,42 @@ class BehaviourModel:
         rng = copy.deepcopy(self.rng) if isinstance(self.rng, np.random.Generator) else \
             np.random.default_rng(self.rng)
         protos = self.prototypes
+        self.__dict__.pop("window_selection_", None)
         if protos is None:
-            protos = Prototypes(self.n_prototypes, lam=self.lam, window=self.window, rng=rng,
-                                n_init=self.n_init)
-            protos.fit([protos.augment(self._check_length(C, f"sequences[{i}]")) for i, C in enumerate(Cs)])
+            Cs = [self._check_length(C, f"sequences[{i}]") for i, C in enumerate(Cs)]
+            window = self.window
+            if window == "auto":
+                self.window_selection_, window = self._choose_window(Cs, rng)
+            protos = Prototypes(self.n_prototypes, lam=self.lam, window=window, rng=rng, n_init=self.n_init)
+            protos.fit([protos.augment(C) for C in Cs])
         elif Cs[0].shape[1] != protos.dim:
             raise ValueError(f"the sequences have {Cs[0].shape[1]} dimensions but the prototypes "
                              f"have {protos.dim}")
         self._set_prototypes(protos)
         self._fit_structure([self._tokens(C)[0] for C in Cs], rng, Cs)
         return self
+
+    def _choose_window(self, Cs, rng):
+        """The derivative window by the flicker rule (``window="auto"``), and the table of windows tried.
+
+        The trial prototypes are seeded with the model's seed (an int), or a
+        draw from a copy of its Generator, so that the fit that follows is
+        the one ``window=<the chosen window>`` gives. If no window passes, the
+        one with the least flicker is used (the smallest, on ties).
+        """
+        shortest = min(C.shape[0] for C in Cs)
+        windows = [w for w in WINDOWS if w <= shortest]
+        seed = self.rng if isinstance(self.rng, int) else int(copy.deepcopy(rng).integers(2 ** 32))
+        table, window = smallest_window(Cs, windows, self.n_prototypes, self.lam, rng=seed, limit=FLICKER_LIMIT)
+        if window is None:
+            window = int(table["window"][table["flicker"].idxmin()])
+        return table, window
+
+    @property
+    def window_(self):
+        """The derivative window in use: the prototypes' (chosen by ``window="auto"``, given, or theirs)."""
+        self._check_fitted()
+        return self.prototypes_.window
 
     def _set_prototypes(self, protos):
         self.prototypes_ = protos
@@ -173,7 +229,8 @@ class BehaviourModel:
 
     @property
     def _width(self):
-        return 3 if self.window is None else self.window
+        window = self.prototypes_.window if hasattr(self, "prototypes_") else self.window
+        return 3 if window in (None, "auto") else window  # "auto" (before fit): the smallest it can choose
 
     def _check_length(self, C, name):
         width = self._width
@@ -419,7 +476,7 @@ class PrototypeVLMM(BehaviourModel):
     _fitted_names = ("prototypes_", "vlmm_")
     _setting_names = BehaviourModel._setting_names + ("max_memory", "epsilon")
 
-    def __init__(self, n_prototypes=None, lam=None, window=None, max_memory=5, epsilon=1e-4, rng=None,
+    def __init__(self, n_prototypes=None, lam=None, window="auto", max_memory=5, epsilon=1e-4, rng=None,
                  prototypes=None, vlmm=None, n_init=5):
         super().__init__(n_prototypes, lam, window, rng, prototypes, n_init)
         self.vlmm = vlmm

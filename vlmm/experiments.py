@@ -4,6 +4,7 @@ One place for the per-data-set choices (λ, number of prototypes, derivative
 window, horizon, seeds) so every notebook makes the same prototypes and token
 sequences from the same data.
 """
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +39,12 @@ SETTINGS = {
 }
 
 
+#: How many prototype sets ``prototypes_for`` keeps in its cache: the most recently used, well more
+#: than one full build uses. Older entries (settings nobody uses any more, or keys of an earlier
+#: version of the code, which can never match again) are removed.
+CACHE_ENTRIES = 64
+
+
 def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=None, seed=None, n_init=5,
                    cache=True):
     """Prototypes of a data set's training sequences, seeded by its setting (or ``seed``).
@@ -47,7 +54,9 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
     everything it depends on: the training data, the settings, the seed and
     the source of the modules and the versions of the libraries that compute
     it; a changed input is a new key, so the cache can only ever return what
-    a fresh computation would.
+    a fresh computation would. The thread count is not in the key because it
+    changes nothing: k-means runs on one thread (:meth:`Prototypes.fit`).
+    The cache keeps the :data:`CACHE_ENTRIES` most recently used entries.
     """
     s = SETTINGS[dataset.name] if setting is None else setting
     protos = Prototypes(s.n_prototypes if n_prototypes is None else n_prototypes,
@@ -72,14 +81,34 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
     for module in (prototypes, configuration):
         h.update(Path(module.__file__).read_bytes())
     path = paths.CACHE / "prototypes" / f"{h.hexdigest()[:32]}.json"
-    if path.exists():
+    try:
+        found = Prototypes.from_dict(json.loads(path.read_text()))
+    except (OSError, ValueError, KeyError):
+        pass  # missing (or pruned by another process meanwhile), or damaged: computed and written anew
+    else:
         try:
-            return Prototypes.from_dict(json.loads(path.read_text()))
-        except (ValueError, KeyError):
-            pass  # a damaged entry is recomputed and replaced
+            os.utime(path)  # recently used
+        except FileNotFoundError:
+            pass
+        return found
     protos.fit([protos.augment(seq.C) for seq in dataset.train])
     _io.write_json(path, protos.to_dict())
+    _prune_cache(path.parent, CACHE_ENTRIES)
     return protos
+
+
+def _prune_cache(folder, keep):
+    """Remove all but the ``keep`` most recently used entries (several processes may prune at once)."""
+    entries = []
+    for entry in folder.glob("*.json"):
+        if entry.name.startswith("."):  # another process's entry, still being written (vlmm._io)
+            continue
+        try:
+            entries.append((entry.stat().st_mtime, entry))
+        except FileNotFoundError:
+            continue
+    for _, entry in sorted(entries, reverse=True)[keep:]:
+        entry.unlink(missing_ok=True)
 
 
 def token_sequences(protos, sequences):

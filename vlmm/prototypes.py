@@ -7,7 +7,8 @@ The paper derives prototypes "using robust vector quantisation" (Johnson and
 Hogg 1996, a competitive-learning network). We use scikit-learn's k-means
 (greedy k-means++ seeding, Lloyd iterations, empty clusters relocated, the
 best of ``n_init`` restarts): the standard, well-understood form of the same
-objective, deterministic given the seed. On our data it reached a lower
+objective, deterministic given the seed, and run on one thread so that it is
+the same whatever the machine's thread settings. On our data it reached a lower
 distortion than the hand-written k-means it replaced, in half the time.
 """
 import numpy as np
@@ -80,9 +81,14 @@ class Prototypes:
         if X.shape[0] < self.n_prototypes:
             raise ValueError(f"{X.shape[0]} frames cannot make {self.n_prototypes} prototypes")
         from sklearn.cluster import KMeans
-        # tol=0: iterate until no frame changes prototype (a Lloyd fixed point).
-        km = KMeans(self.n_prototypes, init="k-means++", n_init=self.n_init, max_iter=self.max_iter, tol=0.0,
-                    random_state=int(self.rng.integers(2**31))).fit(X)
+        from threadpoolctl import threadpool_limits
+
+        # tol=0: iterate until no frame changes prototype (a Lloyd fixed point). One thread: k-means sums
+        # its centres per OpenMP thread, so with more the last bits depend on the thread count (make runs
+        # with OMP_NUM_THREADS=1, a plain Jupyter kernel with every core); one costs about 10% on the markers.
+        with threadpool_limits(limits=1):
+            km = KMeans(self.n_prototypes, init="k-means++", n_init=self.n_init, max_iter=self.max_iter, tol=0.0,
+                        random_state=int(self.rng.integers(2**31))).fit(X)
         self.vectors, self.distortion = km.cluster_centers_.astype(float), float(km.inertia_)
         self._index()
         return self

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from .. import experiments, paper
+from .._checks import check_float, check_int
 from ..data.sources import toy_routine
 from ..vlmm import VLMM
 from .figures import draw_automaton, memory_histogram
@@ -35,23 +36,31 @@ def primer(epsilon=0.02, max_memory=3, slip=0.05):
     """Notebook 00's exploration: the automaton (or its memory lengths) and held-out log-loss against ε.
 
     Trains on 30 repetitions of the toy routine A B C A B D with the given
-    slip rate and scores 100 fresh repetitions, at every ε of :data:`EPSILONS`.
+    slip rate and scores 100 fresh repetitions, at every ε of :data:`EPSILONS`
+    and at ``epsilon`` (any threshold >= 0: one off the slider's grid is
+    added to the curve, and marked on it).
     """
+    epsilon = check_float(epsilon, "epsilon", minimum=0.0)
+    max_memory = check_int(max_memory, "max_memory", minimum=0)
+    slip = check_float(slip, "slip", minimum=0.0)
+    if slip >= 1:
+        raise ValueError(f"slip must be a probability below 1, got {slip}")
     train = toy_routine(repeats=30, slip=slip, rng=np.random.default_rng(0))
     held_out = toy_routine(repeats=100, slip=slip, rng=np.random.default_rng(2))
-    loss = [VLMM(max_memory, eps).fit(train, n_symbols=4).log_loss(held_out) for eps in EPSILONS]
-    m, here = VLMM(max_memory, epsilon).fit(train, n_symbols=4), EPSILONS.index(epsilon)
+    grid = sorted(set(EPSILONS) | {epsilon})
+    loss = [VLMM(max_memory, eps).fit(train, n_symbols=4).log_loss(held_out) for eps in grid]
+    m, here = VLMM(max_memory, epsilon).fit(train, n_symbols=4), grid.index(epsilon)
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 5), width_ratios=(1.25, 1))
     if m.n_states <= 20:
         draw_automaton(m, left, names=NAMES, min_prob=0.1)
     else:
         memory_histogram(left, m.memory_lengths(), max_memory)
     left.set_title(f"N = {max_memory}, ε = {epsilon:g}, slip = {slip:g}: {m.n_states} states", fontsize=9)
-    right.plot(range(len(EPSILONS)), loss, marker="o", color="0.6")
+    right.plot(range(len(grid)), loss, marker="o", color="0.6")
     right.plot(here, loss[here], "o", ms=10, color="C3")
     right.axhline(VLMM(1, 0.0).fit(train, n_symbols=4).log_loss(held_out), ls="--", color="0.3",
                   label="first order")
-    right.set_xticks(range(len(EPSILONS)), [f"{e:g}" for e in EPSILONS], rotation=45)
+    right.set_xticks(range(len(grid)), [f"{e:g}" for e in grid], rotation=45)
     right.set(xlabel="ε", ylabel="held-out log-loss (bits/token)", title="held-out log-loss against ε")
     right.legend()
     fig.tight_layout()
@@ -60,16 +69,34 @@ def primer(epsilon=0.02, max_memory=3, slip=0.05):
     plt.show()
 
 
-def prototypes(dataset, n_prototypes=71, lam=10.0):
-    """Notebook 02's exploration: what the number of prototypes and λ do to the token sequence and the VLMMs."""
-    p = experiments.prototypes_for(dataset, n_prototypes=n_prototypes, lam=lam)
+def prototypes(dataset, n_prototypes=None, lam=None):
+    """Notebook 02's exploration: what the number of prototypes and λ do to the token sequence and the VLMMs.
+
+    Parameters
+    ----------
+    dataset : Dataset
+        ``datasets.load(...)``.
+    n_prototypes : int, optional
+        Default: the data set's setting (:data:`vlmm.experiments.SETTINGS`, the paper's).
+    lam : float, optional
+        λ; default: the data set's setting.
+
+    Only the data set's own setting goes through the prototype cache
+    (:func:`vlmm.experiments.prototypes_for`): each move of a slider is a
+    one-off, computed afresh and not stored.
+    """
+    s = experiments.SETTINGS[dataset.name]
+    n_prototypes = s.n_prototypes if n_prototypes is None else check_int(n_prototypes, "n_prototypes", minimum=1)
+    lam = s.lam if lam is None else check_float(lam, "lam", minimum=1e-12)
+    p = experiments.prototypes_for(dataset, n_prototypes=n_prototypes, lam=lam,
+                                   cache=(n_prototypes, lam) == (s.n_prototypes, s.lam))
     tokens = experiments.token_sequences(p, dataset.train)
     frames, n_tokens = sum(len(q) for q in dataset.train), sum(map(len, tokens))
     print(f"{n_prototypes} prototypes, λ = {lam:g}: {n_tokens} tokens ({frames / n_tokens:.1f} frames per token), "
           f"a→b→a {100 * experiments.flicker(tokens):.1f}%, λĊ holds "
           f"{100 * experiments.derivative_share(p, dataset.train):.0f}% of the variance of F")
     fig, axes = plt.subplots(1, 2, figsize=(8, 2.8), sharey=True)
-    for ax, N in zip(axes, experiments.SETTINGS[dataset.name].prototype_N):
+    for ax, N in zip(axes, s.prototype_N):
         m = VLMM(N, paper.EPSILON).fit(tokens, n_symbols=n_prototypes)
         memory_histogram(ax, m.memory_lengths(), N, title=f"{dataset.name}, N = {N}: {m.n_states} states")
     fig.tight_layout()
@@ -99,9 +126,11 @@ def primer_sliders():
 
 def prototypes_sliders(dataset):
     """Sliders for the number of prototypes and λ driving :func:`prototypes` (in a live notebook)."""
+    s = experiments.SETTINGS[dataset.name]
     return _sliders(
         lambda n_prototypes, lam: prototypes(dataset, n_prototypes, lam),
         "Sliders for the number of prototypes and λ appear here when this notebook runs in Jupyter.",
-        n_prototypes=lambda w: w.IntSlider(value=71, min=10, max=200, description="prototypes",
+        n_prototypes=lambda w: w.IntSlider(value=s.n_prototypes, min=10, max=200, description="prototypes",
                                            continuous_update=False),
-        lam=lambda w: w.SelectionSlider(options=LAMBDAS, value=10.0, description="λ", continuous_update=False))
+        lam=lambda w: w.SelectionSlider(options=sorted(set(LAMBDAS) | {s.lam}), value=s.lam, description="λ",
+                                        continuous_update=False))

@@ -1,0 +1,72 @@
+"""The course's explorations (vlmm.plotting.explore) and the prototype cache they share with the notebooks."""
+import os
+
+import matplotlib
+import matplotlib.pyplot as plt
+import pytest
+
+from vlmm import datasets, experiments, paths
+from vlmm.plotting import explore
+
+matplotlib.use("Agg")
+
+
+@pytest.fixture(autouse=True)
+def no_figures_left():
+    yield
+    plt.close("all")
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setattr(paths, "CACHE", tmp_path)
+    return tmp_path / "prototypes"
+
+
+def entries(folder):
+    return sorted(p.name for p in folder.glob("*.json")) if folder.exists() else []
+
+
+def test_primer_takes_any_epsilon(capsys):
+    explore.primer()
+    on_grid = capsys.readouterr().out
+    assert on_grid.startswith("N = 3, ε = 0.02, slip = 0.05:")
+    # Off the slider's grid: fitted at that ε, and marked on the curve (one more point).
+    explore.primer(epsilon=0.05)
+    assert capsys.readouterr().out.startswith("N = 3, ε = 0.05, slip = 0.05:")
+    curve = plt.gcf().axes[1].lines[0]
+    assert len(curve.get_xdata()) == len(explore.EPSILONS) + 1
+
+
+@pytest.mark.parametrize("kwargs,match", [(dict(epsilon=-1), "epsilon"), (dict(epsilon="auto"), "epsilon"),
+                                          (dict(max_memory=-1), "max_memory"), (dict(slip=1.0), "slip")])
+def test_primer_names_a_bad_argument(kwargs, match):
+    with pytest.raises((TypeError, ValueError), match=match):
+        explore.primer(**kwargs)
+
+
+def test_a_slider_move_does_not_fill_the_cache(cache, capsys):
+    ds = datasets.load("silhouette")
+    explore.prototypes(ds, n_prototypes=30)
+    explore.prototypes(ds, lam=3.0)
+    assert entries(cache) == []
+    assert capsys.readouterr().out.startswith("30 prototypes, λ = 10: ")
+    explore.prototypes(ds)  # the data set's own setting, as the notebook stores it
+    assert len(entries(cache)) == 1
+
+
+def test_the_cache_keeps_the_most_recently_used(cache, monkeypatch):
+    monkeypatch.setattr(experiments, "CACHE_ENTRIES", 2)
+    ds = datasets.load("silhouette")
+    first = experiments.prototypes_for(ds, n_prototypes=10, n_init=1)
+    (only,) = entries(cache)
+    experiments.prototypes_for(ds, n_prototypes=11, n_init=1)
+    os.utime(cache / only, (0, 0))  # the first is now the least recently used ...
+    again = experiments.prototypes_for(ds, n_prototypes=10, n_init=1)  # ... until this hit
+    assert (cache / only).stat().st_mtime > 0 and (again.vectors == first.vectors).all()
+    experiments.prototypes_for(ds, n_prototypes=12, n_init=1)
+    kept = entries(cache)
+    assert len(kept) == 2 and only in kept  # 11 prototypes, used longest ago, is gone
+    # A damaged entry is recomputed and replaced.
+    (cache / only).write_text("{")
+    assert (experiments.prototypes_for(ds, n_prototypes=10, n_init=1).vectors == first.vectors).all()
