@@ -101,6 +101,37 @@ def pairwise(sequences, table):
     return out
 
 
+def closest_pair_cost(sequences, table):
+    """How far apart the two most similar of several symbol sequences are: the smallest :func:`pairwise` cost.
+
+    For the templates of one atomic behaviour it says how distinct they are
+    (Figure 5 shows the atomic behaviour for which it is largest).
+
+    Parameters
+    ----------
+    sequences : list of ndarray of int
+        At least two sequences of indices into ``table``.
+    table : ndarray, shape (K, K)
+        Local cost between symbols.
+
+    Returns
+    -------
+    float
+        min over pairs a != b of D(a, b) / (len(a) + len(b)).
+
+    Examples
+    --------
+    >>> table = np.abs(np.subtract.outer(np.arange(4.0), np.arange(4.0)))
+    >>> closest_pair_cost([[0, 1, 2], [0, 3], [0, 1, 3]], table)
+    0.16666666666666666
+    """
+    if len(sequences) < 2:
+        raise ValueError(f"sequences must hold at least two sequences, got {len(sequences)}")
+    d = pairwise(sequences, np.asarray(table, float))
+    np.fill_diagonal(d, np.inf)
+    return float(d.min())
+
+
 class OpenEndDTW:
     """Incremental open-end alignment of observations with several templates.
 
