@@ -7,7 +7,7 @@ then right, the other arm over the head) four times, exercise B (squat, feet
 planted) four times, and S four times again: 40 s at 25 frames per second.
 The test routine repeats each three times. The frames are rendered with
 OpenCV onto a textured background with sensor noise, ready for
-:mod:`vlmm.tracking`.
+:mod:`vlmm.data.tracking`.
 """
 from dataclasses import dataclass, field
 
