@@ -168,6 +168,7 @@ bench: $(STAMP)
 bench-serial:
 	$(BIN)/python bench/bench_vlmm.py
 	$(BIN)/python bench/bench_behaviour.py
+	$(BIN)/python bench/bench_teaching.py
 	$(BIN)/python bench/bench_build.py
 
 # Copy the generated tables (paper vs replication, benchmark, timings) into

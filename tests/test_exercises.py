@@ -7,6 +7,8 @@ notebook, each solution checks its answers with asserts on computed values
 and has stored outputs for nbval to compare, and none of them stores a widget
 (whose repr and model id change from run to run).
 """
+import ast
+import inspect
 import re
 
 import nbformat
@@ -67,3 +69,46 @@ def test_solution_asserts_its_answers_and_stores_outputs(solution):
 def test_no_notebook_stores_a_widget(path):
     outputs = [o for c in read(path).cells if c.cell_type == "code" for o in c.outputs]
     assert not any(WIDGET in o.get("data", {}) for o in outputs)
+
+
+CALL = re.compile(r"(?<![\w.])([A-Za-z_]\w*(?:\.\w+)*)\(")
+
+
+def imported_names(nb):
+    """What the chapter's import statements bind (the statements alone are run, nothing else)."""
+    statements = [node for c in nb.cells if c.cell_type == "code"
+                  for node in ast.parse("\n".join(line for line in "".join(c.source).splitlines()
+                                                  if not line.startswith(("%", "!")))).body
+                  if isinstance(node, (ast.Import, ast.ImportFrom))]
+    scope = {}
+    exec(compile(ast.Module(body=statements, type_ignores=[]), "imports", "exec"), scope)
+    return scope
+
+
+def bad_calls(text, scope):
+    """Calls in the text's code spans that name a missing attribute, or a module, of an imported name."""
+    bad = []
+    for span in re.findall(r"`([^`]+)`", text):
+        for name in CALL.findall(span):
+            head, *rest = name.split(".")
+            if head not in scope:
+                continue  # a variable of the chapter (model.log_loss): running the solutions checks those
+            obj = scope[head]
+            for part in rest:
+                obj = getattr(obj, part, None)
+            if obj is None or inspect.ismodule(obj) or not callable(obj):
+                bad.append(f"`{span}`: {name}")
+    return bad
+
+
+@pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)
+def test_every_call_an_exercise_names_exists(chapter):
+    nb = read(chapter)
+    assert not bad_calls(markdown(nb)[-1], imported_names(nb))
+
+
+def test_a_call_of_a_module_or_a_missing_function_is_caught():
+    from vlmm.plotting import explore
+    text = "(or `explore(n_prototypes=30)`, `explore.prototype(lam=1)`; `explore.prototypes(ds, lam=1)`)"
+    assert bad_calls(text, {"explore": explore}) == ["`explore(n_prototypes=30)`: explore",
+                                                     "`explore.prototype(lam=1)`: explore.prototype"]
