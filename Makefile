@@ -112,7 +112,8 @@ $(eval $(call notebook_rule,notebooks/08-model-selection.ipynb,$(FIG08),))
 
 FIG09 := figures/fig14_real_motion.png figures/fig14_real_motion.csv figures/fig14_foot_strike.csv \
 	figures/fig14_foot_strike.png figures/fig14_memory_histograms.png figures/fig14_real_motion_synthesis.png \
-	figures/fig14_real_motion_synthesis.gif
+	figures/fig14_real_motion_synthesis.gif figures/fig14_real_motion_synthesis_gait.gif \
+	figures/fig14_comparisons.csv
 $(eval $(call notebook_rule,notebooks/09-real-motion.ipynb,$(FIG09),$(REAL)))
 
 FIG10 := figures/fig12_recognition.png figures/fig12_recognition.csv
@@ -132,6 +133,9 @@ SOLUTION_STAMPS := $(patsubst notebooks/solutions/%.ipynb,$(EXECUTED)/solutions/
 $(EXECUTED)/solutions/%.done: notebooks/solutions/%.ipynb $(DATA) $(LIB) | $(STAMP)
 	$(call execute,$<)
 	mkdir -p $(dir $@) && touch $@
+# Solution 09 loads the real recordings: a normal prerequisite, as for notebook 09's
+# figures, so that it runs again when `make data` fetches them anew.
+$(EXECUTED)/solutions/09-real-motion-solutions.done: $(REAL)
 solutions: $(SOLUTION_STAMPS)
 
 # Longest first, so that two jobs at a time keep both cores busy to the end.

@@ -194,8 +194,49 @@ def test_frames_to_next_and_strike_errors():
     frames = np.array([0, 10, 50, 109, 110, 120])
     truth = events.frames_to_next(strikes, frames)
     np.testing.assert_array_equal(truth, [50, 40, 60, 1, np.nan, np.nan])
-    table = events.strike_errors({"exact": truth, "late": truth + 2, "half": np.where(frames < 50, truth, np.nan)},
+    # Every method is scored on the frames where all of them predict: "half" has none from frame 50 on, so the
+    # others are scored on frames 0 and 10 only (not on four frames each, which would compare unlike sets).
+    table = events.strike_errors({"exact": truth, "late": truth + 2, "half": np.where(frames < 50, truth + 1, np.nan)},
                                  truth, frames, fps=100)
     assert table.method.tolist() == ["exact", "late", "half"]
-    np.testing.assert_allclose(table.mae_ms, [0, 20, 0])
-    assert table.n_events.tolist() == [2, 2, 1] and table.n_frames.tolist() == [4, 4, 2]
+    np.testing.assert_allclose(table.mae_ms, [0, 20, 10])
+    assert table.n_events.tolist() == [1, 1, 1] and table.n_frames.tolist() == [2, 2, 2]
+    assert table.n_missing.tolist() == [0, 0, 2]
+    assert table.dropped_frames.tolist() == [2, 2, 2] and table.dropped_events.tolist() == [1, 1, 1]
+    # Nothing missing: nothing dropped, and the mean over all four frames.
+    full = events.strike_errors({"late": truth + 2, "early": truth - 1}, truth, frames, fps=100)
+    np.testing.assert_allclose(full.mae_ms, [20, 10])
+    assert full.n_frames.tolist() == [4, 4] and full.dropped_frames.tolist() == [0, 0]
+    np.testing.assert_array_equal(events.common_frames({"a": truth, "b": np.where(frames == 10, np.nan, 0)}, truth),
+                                  [True, False, True, True, False, False])
+    with pytest.raises(ValueError, match="shape"):
+        events.strike_errors({"short": truth[:3]}, truth, frames, fps=100)
+
+
+def test_events_in_renumbers_a_part():
+    ev = np.zeros(4, dtype=[("label", "U32"), ("context", "U16"), ("time", "f8"), ("frame", "i8")])
+    ev["frame"], ev["time"] = [5, 20, 30, 45], [0.05, 0.2, 0.3, 0.45]
+    part = events.events_in(ev, 20, 45, fps=100)
+    assert part["frame"].tolist() == [0, 10] and part["time"].tolist() == [0.0, 0.1]
+    assert ev["frame"].tolist() == [5, 20, 30, 45]     # the original is left alone
+    assert events.events_in(ev, 50, 60, fps=100).size == 0
+
+
+def test_next_strike_predictions_on_real_gait(gait, gait_detector):
+    train, test = gait.train[0], gait.test[0]
+    model = PrototypeVLMM(n_prototypes=16, lam=20, window=3, max_memory=3, rng=0, n_init=1).fit(gait.train)
+    steps = events.step_times(train.extra["events"])
+    frames, truth, predicted = events.next_strike_predictions({"m": model}, gait_detector, test.C,
+                                                              test.extra["events"], steps, horizon=80, n_samples=4,
+                                                              seed=5)
+    labelled_ = events.labelled_strikes(test.extra["events"])
+    assert frames[0] == model.predictable_frames(len(test))[0] and frames[-1] < labelled_["frame"].max()
+    np.testing.assert_array_equal(truth, events.frames_to_next(labelled_, frames))
+    assert list(predicted) == ["m", "constant cadence (labelled strikes)", "constant cadence (detected strikes)",
+                               "detector on the true future (floor)"]
+    np.testing.assert_array_equal(predicted["m"], events.predict_next_strike(model, gait_detector, test.C, frames,
+                                                                             horizon=80, n_samples=4, rng=5)[0])
+    np.testing.assert_array_equal(predicted["constant cadence (labelled strikes)"],
+                                  events.constant_cadence(labelled_, frames, steps))
+    with pytest.raises(ValueError, match="empty"):
+        events.next_strike_predictions({}, gait_detector, test.C, test.extra["events"], steps, horizon=80)

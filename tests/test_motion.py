@@ -277,6 +277,111 @@ def test_from_positions_bad_arguments():
         motion.from_positions(lost, 50)
 
 
+# ------------------------------------------- BVH in, end to end (the README's C3D example, for BVH)
+WALKER = """HIERARCHY
+ROOT Hips
+{
+\tOFFSET 0 95 0
+\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+\tJOINT LeftUpLeg
+\t{
+\t\tOFFSET 10 0 0
+\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\tJOINT LeftLeg
+\t\t{
+\t\t\tOFFSET 0 -45 0
+\t\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\t\tEnd Site
+\t\t\t{
+\t\t\t\tOFFSET 0 -45 0
+\t\t\t}
+\t\t}
+\t}
+\tJOINT RightUpLeg
+\t{
+\t\tOFFSET -10 0 0
+\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\tJOINT RightLeg
+\t\t{
+\t\t\tOFFSET 0 -45 0
+\t\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\t\tEnd Site
+\t\t\t{
+\t\t\t\tOFFSET 0 -45 0
+\t\t\t}
+\t\t}
+\t}
+\tJOINT Spine
+\t{
+\t\tOFFSET 0 10 0
+\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0 50 0
+\t\t}
+\t}
+}
+MOTION
+Frames: {n}
+Frame Time: 0.0333333
+{frames}
+"""
+
+
+def write_walker(path, n=1500, fps=30, seed=0):
+    """A BVH of a figure walking along +z (1.1 s per stride), its legs swinging in antiphase, in centimetres."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / fps
+    phase = 2 * np.pi * t / 1.1
+    swing = 25 * np.sin(phase)[:, None] * [1, -1]                                # hips flex (about x)
+    knee = -30 * np.maximum(np.sin(phase[:, None] + [0, np.pi] - 0.8), 0)        # knees bend in swing
+    zero = np.zeros(n)
+    columns = [zero, 95 + 2 * np.cos(2 * phase), 120 * t, zero, zero, 5 * np.sin(0.3 * t)]   # root
+    for k in range(2):
+        columns += [zero, swing[:, k], zero, zero, knee[:, k], zero]
+    columns += [zero, 4 * np.sin(2 * phase), zero]                                        # the spine bobs
+    M = np.column_stack(columns) + 0.2 * rng.normal(size=(n, len(columns)))
+    path.write_text(WALKER.replace("{n}", str(n)).replace("{frames}", "\n".join(" ".join(f"{v:.4f}" for v in row)
+                                                                                 for row in M)))
+    return path
+
+
+def _bvh_to_fitted_model(rec, hips, window):
+    """What the README's ten lines do with a C3D file, for a BVH skeleton: C, a model, E_T, synthesis in metres."""
+    from vlmm import PrototypeVLMM, predictor_error
+    C = motion.from_positions(rec.positions, rec.fps, centre=hips, across=hips, facing="frame", up="y")
+    train, test = C[:int(0.7 * len(C))], C[int(0.7 * len(C)):]
+    model = PrototypeVLMM(n_prototypes=24, lam=10, window=window, max_memory=5, rng=0, n_init=1).fit(train)
+    error = predictor_error(model, test, horizon=30, n_samples=4, rng=1, every=5, progress=False).overall
+    X = motion.from_configuration(model.generate(120, rng=2))
+    return C, model, error, X
+
+
+def test_bvh_end_to_end_to_a_fitted_model(tmp_path):
+    rec = motion.read_bvh(write_walker(tmp_path / "walk.bvh"), units="cm")
+    assert rec.names == ("Hips", "LeftUpLeg", "LeftLeg", "RightUpLeg", "RightLeg", "Spine")
+    assert rec.positions.shape == (1500, 6, 3) and rec.fps == pytest.approx(30, abs=1e-3)
+    hips = [rec.names.index("LeftUpLeg"), rec.names.index("RightUpLeg")]
+    C, model, error, X = _bvh_to_fitted_model(rec, hips, window=5)
+    assert C.shape == (1500, 18) and C.min() >= 0 and C.max() <= 1
+    # Object-centred, y up turned onto z, facing +y: the walk along +z is gone, the hip line is the x axis.
+    P = motion.from_configuration(C)
+    np.testing.assert_allclose(P[:, hips].mean(axis=1), 0, atol=1e-9)
+    np.testing.assert_allclose(P[:, hips, 1], 0, atol=1e-9)
+    assert (P[:, hips[1], 0] > 0).all() and (P[:, 5, 2] > 0).all() and (P[:, [2, 4], 2] < -0.3).all()
+    assert model.vlmm_.n_states > 1 and 0 < error < 0.1
+    assert X.shape == (120, 6, 3) and np.isfinite(X).all()
+
+
+def test_bvh_recording_end_to_end(acting_path):
+    rec = motion.read_bvh(acting_path, units="cm").select(datasets.ACTING_JOINTS)
+    rec.positions = rec.positions[:2400]                                   # 80 s keep the test quick
+    hips = [datasets.ACTING_JOINTS.index("LeftUpLeg"), datasets.ACTING_JOINTS.index("RightUpLeg")]
+    C, model, error, X = _bvh_to_fitted_model(rec, hips, window=11)
+    assert C.shape == (2400, 39) and 0 < error < 0.5
+    assert X.shape == (120, 13, 3) and np.isfinite(X).all()
+
+
 # ------------------------------------------------------- the real data sets
 def test_gait_dataset(gait_path):
     ds = datasets.load("gait")

@@ -118,7 +118,13 @@ def _table(bridge=(0.9, 0.5, 0.4), extrapolation=(1.5, 0.9, 1.1), linear=(0.5, 1
 
 def test_verdicts_and_crossover():
     v = occlusion.verdicts(_table()).set_index("rule").verdict.to_dict()
-    assert v == {"occlusion_bridge": "holds", "occlusion_extrapolation": "fails", "occlusion_short": "holds"}
+    # At the short gap (0.2 s) the line (0.5) beats both model fills (0.9, 1.5): the paper's claim fails there.
+    assert v == {"occlusion_bridge": "holds", "occlusion_extrapolation": "fails", "occlusion_short_gaps": "fails"}
+    # "holds" means the model helps, as the rule says: one model fill below the line at the short gap is enough.
+    helps = occlusion.verdicts(_table(bridge=(0.4, 0.5, 0.4))).set_index("rule").verdict
+    assert helps["occlusion_short_gaps"] == "holds"
+    assert occlusion.verdicts(_table(extrapolation=(0.45, 0.9, 1.1))).set_index("rule").verdict[
+        "occlusion_short_gaps"] == "holds"
     assert occlusion.crossover(_table()).to_dict() == {"a": 1.0, "b": 1.0}
     assert np.isnan(occlusion.crossover(_table(bridge=(0.9, 0.5, 1.2)))["a"])
     wins = occlusion.interpolation_wins(_table())

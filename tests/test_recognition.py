@@ -44,6 +44,9 @@ def test_segments_blocks_repetitions_windows():
     assert [(g.start, g.stop) for g in recognition.segments([s], "repetition")] == [(0, 2), (2, 4), (4, 7), (7, 10)]
     # 1.5 s at 2 fps = 3 frames: one window in A (the remainder dropped), two in B
     assert [(g.start, g.stop) for g in recognition.segments([s], "window", 1.5)] == [(0, 3), (4, 7), (7, 10)]
+    # The first 1.5 s (3 frames) of every repetition at least that long: A's two have 2 frames each.
+    assert [(g.label, g.start, g.stop) for g in recognition.segments([s], "prefix", 1.5)] == [("B", 4, 7), ("B", 7, 10)]
+    assert [(g.start, g.stop) for g in recognition.segments([s], "prefix", 1.0)] == [(0, 2), (2, 4), (4, 6), (7, 9)]
 
 
 def test_training_folds_partition_the_frames():
@@ -142,23 +145,89 @@ def test_recognition_delays_by_hand():
     np.testing.assert_allclose(recognition.recognition_delays(predicted, labels, fps=2), [1.0, np.nan])
 
 
-def _table(vlmm=1.0, first=1.0, hmm=0.9, structured=0.85, window=0.9):
+def test_recognition_delays_count_stable_recognition_not_a_first_guess():
+    # Three changes at frames 4, 10 and 14 (10 fps). B: named at once (anticipated), lost at 6 and 7, then
+    # right from frame 8 to the block's end: stable from 8, 0.4 s after the change, though first named at 0 s.
+    # C: right from its first frame: 0 s both ways. A again: named at 16, lost at 17, wrong at its end.
+    labels = np.array(list("AAAABBBBBBCCCCAAAAA"))
+    predicted = np.array(list("AAAABBCCBBCCCCBBABB"))
+    np.testing.assert_allclose(recognition.recognition_delays(predicted, labels, fps=10), [0.4, 0.0, np.nan])
+    np.testing.assert_allclose(recognition.recognition_delays(predicted, labels, fps=10, stable=False),
+                               [0.0, 0.0, 0.2])
+    # Undecided frames ('') count as not recognised.
+    np.testing.assert_allclose(recognition.recognition_delays(np.array(list("AA  B")), np.array(list("AABBB")), 1),
+                               [2.0])
+
+
+def test_anticipating_the_next_movement_is_measured_and_not_credited():
+    # A (0-2) ends naming B one frame early; B (3-6) is right until it names C for its last two frames;
+    # C (7-9) is right. B's label did not stay right to its block's end: not recognised for good.
+    labels = np.array(list("AAABBBBCCC"))
+    predicted = np.array(list("AABBBCCCCC"))
+    np.testing.assert_allclose(recognition.recognition_delays(predicted, labels, fps=2), [np.nan, 0.0])
+    np.testing.assert_allclose(recognition.recognition_delays(predicted, labels, fps=2, stable=False), [0.0, 0.0])
+    # The new movement was named 1 and 2 frames before each change.
+    np.testing.assert_allclose(recognition.anticipations(predicted, labels, fps=2), [0.5, 1.0])
+    # Naming some other movement at a block's end is no anticipation; a block named entirely as the next one is.
+    np.testing.assert_allclose(recognition.anticipations(np.array(list("AAABBBAAAA")), labels, fps=2), [0.0, 0.0])
+    np.testing.assert_allclose(recognition.anticipations(np.array(list("AAACCCCCCC")), labels, fps=2), [0.0, 2.0])
+
+
+def test_score_online_delays_are_stable_by_default():
+    s = Sequence(C=np.zeros((8, 1)), labels=np.array(list("XXXXYYYY")), rep=np.zeros(8, int), fps=4)
+    predicted = [np.array(list("XXXXYXYY"))]
+    assert recognition.score_online(predicted, [s])[2].tolist() == [0.5]
+    assert recognition.score_online(predicted, [s], stable=False)[2].tolist() == [0.0]
+
+
+def _table(vlmm=1.0, first=1.0, hmm=0.9, structured=0.85, window=0.9, prefix=(1.0, 1.0, 1.0), counts=((0, 0), (0, 0))):
+    """A fig12_recognition.csv: ``prefix`` the VLMM's, first order's, HMM's accuracy on the prefixes, ``counts``
+    the (vlmm_only, method_only) pairs of first order and the HMM there."""
     rows = []
     for d in ("silhouette", "markers"):
-        for key, acc, mode in (("vlmm", vlmm, "repetition"), ("first", first, "repetition"),
-                               ("hmm", hmm, "repetition"), ("structured", structured, "online"),
-                               ("window", window, "online")):
+        for key, acc, mode, paired in (("vlmm", vlmm, "repetition", (0, 0)), ("first", first, "repetition", (0, 0)),
+                                       ("hmm", hmm, "repetition", (0, 0)), ("vlmm", prefix[0], "prefix", (0, 0)),
+                                       ("first", prefix[1], "prefix", counts[0]),
+                                       ("hmm", prefix[2], "prefix", counts[1]),
+                                       ("structured", structured, "online", (np.nan, np.nan)),
+                                       ("window", window, "online", (np.nan, np.nan))):
             rows.append(dict(dataset=d, method=recognition.METHODS[key], mode=recognition.MODES[mode],
-                             accuracy=acc, n=10))
+                             accuracy=acc, n=20, vlmm_only=paired[0], method_only=paired[1]))
     return pd.DataFrame(rows)
 
 
 def test_verdicts_follow_the_rules():
     v = recognition.verdicts(_table()).set_index("rule").verdict.to_dict()
-    assert v == {"recognition_offline": "holds", "recognition_vs_baselines": "fails", "recognition_online": "holds"}
-    v = recognition.verdicts(_table(vlmm=0.95, first=0.9, hmm=0.8, structured=0.7)).set_index("rule").verdict
+    # Every classifier names every prefix: a ceiling, not a loss.
+    assert v == {"recognition_offline": "holds", "recognition_vs_baselines": "inconclusive (ceiling)",
+                 "recognition_online": "holds"}
+    # Better than both by 5 segments to none: the exact one-sided sign test gives 1/32 < 0.05.
+    v = recognition.verdicts(_table(vlmm=0.95, first=0.9, hmm=0.8, structured=0.7, prefix=(0.95, 0.7, 0.7),
+                                    counts=((5, 0), (7, 1)))).set_index("rule").verdict
     assert list(v) == ["holds", "holds", "fails"]
+    # 4 to 0 is not enough (1/16), nor 6 to 2 (p = 0.14): inconclusive, not "fails".
+    for counts in (((4, 0), (6, 0)), ((6, 2), (6, 0))):
+        assert recognition.verdicts(_table(prefix=(0.9, 0.7, 0.6), counts=counts)).verdict.iloc[1] == "inconclusive"
+    # A baseline better by the same test fails the rule.
+    assert recognition.verdicts(_table(prefix=(0.7, 0.95, 0.6), counts=((0, 5), (3, 0)))).verdict.iloc[1] == "fails"
+    # The offline rule needs the level on the prefixes too.
     assert recognition.verdicts(_table(vlmm=0.85)).verdict.iloc[0] == "fails"
+    assert recognition.verdicts(_table(prefix=(0.85, 0.8, 0.8))).verdict.iloc[0] == "fails"
+    values = recognition.verdicts(_table(prefix=(0.95, 0.7, 0.7), counts=((5, 0), (6, 1))))["values"].iloc[1]
+    assert "first order 0.700 (5:0, p = 0.03)" in values and "HMM 0.700 (6:1, p = 0.06)" in values
+    # 6 to 1 (p = 8/128) is just short.
+    assert recognition.verdicts(_table(prefix=(0.95, 0.7, 0.7), counts=((5, 0), (6, 1)))).verdict.iloc[1] == \
+        "inconclusive"
+
+
+def test_paired_counts(toy):
+    train, test, protos, mm = toy
+    a = mm.classify_segments(test, "window", 0.5)
+    b = a.assign(predicted=np.where(np.arange(len(a)) % 3 == 0, "nothing", a.predicted))
+    assert recognition.paired_counts(a, a) == (0, 0)
+    assert recognition.paired_counts(a, b) == (int(((a.label == a.predicted) & (np.arange(len(a)) % 3 == 0)).sum()), 0)
+    with pytest.raises(ValueError, match="same segments"):
+        recognition.paired_counts(a, b.iloc[1:])
 
 
 def test_bad_input(toy):

@@ -34,7 +34,7 @@ import itertools
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
-from ._checks import NotFittedError, check_array, check_index_array, check_int
+from ._checks import NotFittedError, check_array, check_float, check_index_array, check_int
 from .prediction import Continuations, predicted_frames
 
 STRIKE = "Foot Strike"
@@ -504,8 +504,34 @@ def frames_to_next(strikes, frames):
     return np.where(i < s.size, s[np.minimum(i, s.size - 1)], np.nan) - frames
 
 
+def common_frames(predictions, truth):
+    """Where the truth and every method's prediction are known: the frames every method is scored on.
+
+    Parameters
+    ----------
+    predictions : dict
+        Method name to predicted frames to the next strike, shape (n,); NaN where a method says nothing.
+    truth : ndarray, shape (n,)
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    ok = np.isfinite(np.asarray(truth, float))
+    for method, pred in predictions.items():
+        pred = np.asarray(pred, float)
+        if pred.shape != ok.shape:
+            raise ValueError(f"the predictions of {method!r} have shape {pred.shape}, the truth {ok.shape}")
+        ok &= np.isfinite(pred)
+    return ok
+
+
 def strike_errors(predictions, truth, frames, fps):
-    """Mean absolute error of predicted times to the next strike, in milliseconds.
+    """Mean absolute error of predicted times to the next strike, in milliseconds, on the frames common to all.
+
+    Every method is scored on the same frames (:func:`common_frames`): a
+    frame where one method predicts nothing is left out for all, so that no
+    method is averaged over easier frames than another.
 
     Parameters
     ----------
@@ -521,16 +547,103 @@ def strike_errors(predictions, truth, frames, fps):
     Returns
     -------
     pandas.DataFrame
-        ``method, mae_ms, n_events, n_frames``: ``n_events`` distinct
-        labelled strikes were targeted from ``n_frames`` frames (a method's
-        NaN predictions count as missing and are left out of its mean).
+        ``method, mae_ms, n_events, n_frames, n_missing, dropped_frames,
+        dropped_events``: ``n_events`` distinct labelled strikes are targeted
+        from the ``n_frames`` common frames; ``n_missing`` frames with a truth
+        have no prediction of this method; ``dropped_frames`` (the same for
+        every method) frames with a truth are left out because some method
+        has none there, and ``dropped_events`` strikes lose all their frames.
     """
     import pandas as pd
 
     truth, frames = np.asarray(truth, float), np.asarray(frames, float)
+    fps = check_float(fps, "fps", minimum=1e-9)
+    ok = common_frames(predictions, truth)
+    known = np.isfinite(truth)
+    targets = np.unique(frames[ok] + truth[ok])
+    dropped_events = int(np.setdiff1d(np.unique(frames[known] + truth[known]), targets).size)
     rows = []
     for method, pred in predictions.items():
-        ok = np.isfinite(truth) & np.isfinite(pred)
-        rows.append(dict(method=method, mae_ms=float(np.mean(np.abs(pred[ok] - truth[ok]))) * 1000.0 / fps,
-                         n_events=int(np.unique(frames[ok] + truth[ok]).size), n_frames=int(ok.sum())))
+        pred = np.asarray(pred, float)
+        mae = float(np.mean(np.abs(pred[ok] - truth[ok]))) * 1000.0 / fps if ok.any() else np.nan
+        rows.append(dict(method=method, mae_ms=mae, n_events=int(targets.size), n_frames=int(ok.sum()),
+                         n_missing=int(np.sum(known & ~np.isfinite(pred))),
+                         dropped_frames=int(np.sum(known & ~ok)), dropped_events=dropped_events))
     return pd.DataFrame(rows)
+
+
+def events_in(events, start, stop, fps):
+    """The events of frames ``start .. stop - 1``, renumbered so that ``start`` is frame 0.
+
+    Parameters
+    ----------
+    events : ndarray of :data:`vlmm.data.motion.EVENT_DTYPE`
+    start, stop : int
+    fps : float
+        To shift the ``time`` field by the same amount.
+
+    Returns
+    -------
+    ndarray of the same dtype
+    """
+    start, stop = check_int(start, "start", minimum=0), check_int(stop, "stop", minimum=0)
+    e = events[(events["frame"] >= start) & (events["frame"] < stop)].copy()
+    e["frame"] -= start
+    if "time" in e.dtype.names:
+        e["time"] = np.round(e["time"] - start / check_float(fps, "fps", minimum=1e-9), 6)
+    return e
+
+
+def next_strike_predictions(models, detector, C, events, steps, horizon, n_samples=20, seed=0):
+    """Every method's time to the next foot strike from every predictable frame of one sequence.
+
+    The methods: each behaviour model of ``models`` (:func:`predict_next_strike`,
+    every model drawing its continuations from the same random numbers),
+    constant cadence (:func:`constant_cadence`) told the strikes from the
+    labels and from the detector, and the detector on the true future (the
+    floor, :meth:`StrikeDetector.next_strike_in`). Both baselines are told
+    the sequence's first labelled strike (the test part starts at one); the
+    detected version then knows only the detector's strikes.
+
+    Parameters
+    ----------
+    models : dict of str to fitted PrototypeVLMM or StructuredModel
+        On the same prototypes (so the same predictable frames).
+    detector : StrikeDetector
+        Fitted.
+    C : ndarray, shape (n_frames, d)
+    events : ndarray of :data:`vlmm.data.motion.EVENT_DTYPE`
+        The sequence's labelled events (the truth).
+    steps : dict
+        :func:`step_times` of the training events.
+    horizon, n_samples : int
+        As for :func:`predict_next_strike`.
+    seed : int
+        Of every model's continuations.
+
+    Returns
+    -------
+    frames : ndarray of int, shape (n,)
+        The frames predicted from: every predictable frame with a labelled strike after it.
+    truth : ndarray, shape (n,)
+        Frames from each to the next labelled strike.
+    predicted : dict of str to ndarray, shape (n,)
+        Each method's prediction (NaN where it has none).
+    """
+    if not models:
+        raise ValueError("models is empty: give at least one behaviour model")
+    windows = {m.predictable_frames(len(C))[0] for m in models.values()}
+    if len(windows) > 1:
+        raise ValueError("the models predict from different frames: give models on the same prototypes")
+    frames = next(iter(models.values())).predictable_frames(len(C))
+    labelled = labelled_strikes(events)
+    truth = frames_to_next(labelled, frames)
+    frames, truth = frames[np.isfinite(truth)], truth[np.isfinite(truth)]
+    predicted = {label: predict_next_strike(m, detector, C, frames, horizon=horizon, n_samples=n_samples,
+                                            rng=np.random.default_rng(check_int(seed, "seed", minimum=0)))[0]
+                 for label, m in models.items()}
+    predicted["constant cadence (labelled strikes)"] = constant_cadence(labelled, frames, steps)
+    predicted["constant cadence (detected strikes)"] = constant_cadence(
+        np.sort(np.concatenate([labelled[:1], detector.detect(C)]), order="frame"), frames, steps)
+    predicted["detector on the true future (floor)"] = detector.next_strike_in(C, frames, horizon)
+    return frames, truth, predicted

@@ -320,17 +320,22 @@ def marker_columns(names):
 # --------------------------------------------------------------------------- rules
 LONG_S = 1.0
 SHORT_S = 0.5
-#: The rules for the paper-versus-replication table's "beyond the paper" rows.
-#: "The better interpolation" is, at each gap length and case, whichever of
-#: the cubic spline and the straight line has the lower mean error.
+#: The rules for the paper-versus-replication table's "beyond the paper" rows,
+#: each the paper's claim (the model helps tracking) at some gaps, so that
+#: "holds" always means the model helps. "The better interpolation" is, at
+#: each gap length and case, whichever of the cubic spline and the straight
+#: line has the lower mean error. (The short-gap rule once stated the
+#: opposite, that the model does not help there, so its "fails" meant the
+#: model helped; it now states the paper's claim like the others.)
 RULES = {
     "occlusion_bridge": f"the bridge's mean error is below the better interpolation's (cubic spline or "
                         f"straight line) at every gap of {LONG_S:g} s and longer, in every case",
     "occlusion_extrapolation": "the maximum-likelihood extrapolation's mean error (from before the gap "
                                "only) is below the better interpolation's at every gap of "
                                f"{LONG_S:g} s and longer, in every case",
-    "occlusion_short": f"at gaps of {SHORT_S:g} s and shorter the better interpolation's mean error is "
-                       "below both model fills' in every case (the model does not help there)",
+    "occlusion_short_gaps": f"the paper's claim at short gaps too: at every gap of {SHORT_S:g} s and shorter, "
+                            "in every case, the better model fill (bridge or extrapolation) has a mean error "
+                            "below the better interpolation's",
 }
 
 
@@ -345,9 +350,10 @@ def verdicts(table):
     Returns
     -------
     pandas.DataFrame
-        ``rule, text, values, verdict`` ("holds" or "fails"); ``values`` gives,
-        per case and gap, the ratio of mean errors (model fill / better
-        interpolation) the verdict rests on.
+        ``rule, text, values, verdict`` ("holds": the model helps, as the rule
+        states; or "fails"); ``values`` gives, per case and gap, the ratio of
+        mean errors (model fill / better interpolation, below 1: the model
+        helps) the verdict rests on.
     """
     import pandas as pd
     missing = {"dataset", "method", "gap_s", "mean", "mad", "n"} - set(table.columns)
@@ -366,7 +372,8 @@ def verdicts(table):
 
     rows = [("occlusion_bridge", bool((ratio.bridge[long] < 1).all()), quote(long, ["bridge"])),
             ("occlusion_extrapolation", bool((ratio.extrapolation[long] < 1).all()), quote(long, ["extrapolation"])),
-            ("occlusion_short", bool((ratio[short].to_numpy() > 1).all()), quote(short, ["extrapolation", "bridge"]))]
+            ("occlusion_short_gaps", bool((ratio[short].min(axis=1) < 1).all()),
+             quote(short, ["extrapolation", "bridge"]))]
     return pd.DataFrame([dict(rule=r, text=RULES[r], values=v, verdict="holds" if ok else "fails")
                          for r, ok, v in rows])
 

@@ -34,8 +34,21 @@ gives it the highest likelihood (:class:`MovementModels`):
   by online accuracy on held-out training data (:func:`choose_window`).
 
 :func:`recognition_delays` measures how long after a movement change the
-recogniser first names the new movement. :func:`verdicts` calls the results
-by rules written down with this module, before the numbers were seen.
+recogniser names the new movement *for good*: the first time from which its
+label stays correct to the end of the block (stable recognition; naming the
+new movement once, by chance or by anticipation, does not count).
+:func:`anticipations` measures the opposite: how long before a change a
+recogniser already names the movement that comes next.
+:func:`verdicts` calls the results by rules written down with this module,
+before the numbers were seen.
+
+**Ceilings.** When every classifier compared names every held-out segment,
+the data cannot rank them. The comparison with the baselines is therefore
+judged on the hardest offline task, declared before it was run: the first
+:data:`PREFIX_S` seconds of every held-out repetition (``by="prefix"``),
+what a recogniser knows half a second into a movement; paired over the same
+segments with an exact sign test (:func:`vlmm.uncertainty.sign_test`), and
+called "inconclusive (ceiling)" if all of them are at 1 there too.
 """
 from dataclasses import dataclass
 
@@ -46,14 +59,17 @@ from .behaviour import PrototypeVLMM
 from .data.datasets import Sequence
 from .data.routine import label_runs
 from .prediction import online_tokens
+from .uncertainty import sign_test
 
-BY = ("block", "repetition", "window")
+BY = ("block", "repetition", "window", "prefix")
+#: Seconds of the start of each repetition classified in the ``"prefix"`` mode.
+PREFIX_S = 0.5
 #: Method names as they appear in ``figures/fig12_recognition.csv``.
 METHODS = {"first": "prototype VLMM N=1 (first order)", "vlmm": "prototype VLMM N=5",
            "hmm": "Gaussian HMM", "structured": "structured model, template posterior",
            "window_first": "prototype VLMM N=1, recent tokens", "window": "prototype VLMM N=5, recent tokens"}
 MODES = {"block": "offline, block", "repetition": "offline, repetition", "window": "offline, 1 s",
-         "online": "online"}
+         "prefix": f"offline, first {PREFIX_S:g} s", "online": "online"}
 
 
 @dataclass(frozen=True)
@@ -82,12 +98,14 @@ def segments(sequences, by="block", seconds=1.0):
     Parameters
     ----------
     sequences : list of Sequence
-    by : {"block", "repetition", "window"}
+    by : {"block", "repetition", "window", "prefix"}
         A block is a run of one label; a repetition a run of one (label,
         rep); a window ``seconds`` of one block (consecutive, not
-        overlapping, from the block's start; a shorter remainder is left out).
+        overlapping, from the block's start; a shorter remainder is left
+        out); a prefix the first ``seconds`` of a repetition (a repetition
+        shorter than that is left out).
     seconds : float
-        The windows' length.
+        The windows' and prefixes' length.
 
     Returns
     -------
@@ -98,13 +116,17 @@ def segments(sequences, by="block", seconds=1.0):
         raise ValueError(f"by must be one of {BY}, got {by!r}")
     out = []
     for i, s in enumerate(sequences):
-        key = np.char.add(s.labels.astype(str), np.char.mod("/%d", s.rep)) if by == "repetition" else s.labels
+        per_rep = by in ("repetition", "prefix")
+        key = np.char.add(s.labels.astype(str), np.char.mod("/%d", s.rep)) if per_rep else s.labels
+        n = max(round(check_float(seconds, "seconds", minimum=1e-9) * s.fps), 1)
         for a, b in zip(*label_runs(key)):
-            if by != "window":
+            if by == "window":
+                out.extend(Segment(str(s.labels[a]), i, int(w), int(w + n)) for w in range(a, b - n + 1, n))
+            elif by == "prefix":
+                if b - a >= n:
+                    out.append(Segment(str(s.labels[a]), i, int(a), int(a + n)))
+            else:
                 out.append(Segment(str(s.labels[a]), i, int(a), int(b)))
-                continue
-            n = max(round(check_float(seconds, "seconds", minimum=1e-9) * s.fps), 1)
-            out.extend(Segment(str(s.labels[a]), i, int(w), int(w + n)) for w in range(a, b - n + 1, n))
     return out
 
 
@@ -463,8 +485,8 @@ def structured_online(model, template_labels, C):
     width = b.posterior.shape[1]
     table = np.full((len(model.keys_), width), "", dtype=object)
     for g in range(len(model.keys_)):
-        for c, (ij, l, _) in enumerate(model.templates_from(g)):
-            table[g, c] = template_labels[ij][l]
+        for c, (ij, t, _) in enumerate(model.templates_from(g)):
+            table[g, c] = template_labels[ij][t]
     out = np.full(model.check_sequence(C).shape[0], "", dtype=object)
     decided = (b.key >= 0) & (b.posterior.sum(axis=1) > 0)
     out[b.frame[decided]] = table[b.key[decided], np.argmax(b.posterior[decided], axis=1)]
@@ -472,35 +494,101 @@ def structured_online(model, template_labels, C):
 
 
 # ------------------------------------------------------------------------- scoring
-def recognition_delays(predicted, labels, fps):
-    """Seconds from each movement change until the recogniser first names the new movement.
-
-    Parameters
-    ----------
-    predicted, labels : array_like of str, shape (n_frames,)
-        What was recognised and what was performed, per frame.
-    fps : float
-
-    Returns
-    -------
-    ndarray, shape (n_changes,)
-        One value per change of label (the start of every block but the
-        first); NaN where the new movement is not named before it ends.
-    """
+def _check_online(predicted, labels, fps):
     predicted, labels = np.asarray(predicted), np.asarray(labels)
     if predicted.shape != labels.shape or predicted.ndim != 1:
         raise ValueError(f"predicted and labels must be 1-D of one length, got shapes {predicted.shape} "
                          f"and {labels.shape}")
     if not fps > 0:
         raise ValueError(f"fps must be positive, got {fps}")
+    return predicted, labels
+
+
+def _anticipation_start(predicted, labels, a, b):
+    """Where block a..b-1 begins to end in a run naming the movement performed next (b if it does not)."""
+    if b >= labels.size:
+        return b
+    run = predicted[a:b][::-1] == labels[b]
+    return b - (b - a if run.all() else int(np.argmin(run)))
+
+
+def recognition_delays(predicted, labels, fps, stable=True):
+    """Seconds from each movement change until the recogniser names the new movement for good.
+
+    Stable recognition: the delay of a block starting at frame a is (t - a) /
+    fps for the first frame t of the block from which the label stays correct
+    to the block's end. A recogniser that names the new movement early (even
+    at the change itself) and then changes its mind is not credited until it
+    settles; one that already names the movement after next before the block
+    ends (anticipating the next change: :func:`anticipations` measures it)
+    has not held the label to the end, and is not credited at all.
+
+    Parameters
+    ----------
+    predicted, labels : array_like of str, shape (n_frames,)
+        What was recognised and what was performed, per frame.
+    fps : float
+    stable : bool
+        False: the first frame that names the new movement at all, whatever
+        follows (to show how much of a short delay is a guess).
+
+    Returns
+    -------
+    ndarray, shape (n_changes,)
+        One value per change of label (the start of every block but the
+        first); NaN where the label is wrong at the block's last frame (or,
+        with ``stable=False``, the new movement is never named in the block).
+
+    Examples
+    --------
+    >>> labels = list("AAABBBBCC")
+    >>> recognition_delays(list("AAABABBCA"), labels, fps=1)        # B for good from frame 5; C never for good
+    array([ 2., nan])
+    >>> recognition_delays(list("AAABABBCA"), labels, fps=1, stable=False)
+    array([0., 0.])
+    """
+    predicted, labels = _check_online(predicted, labels, fps)
     out = []
     for a, b in zip(*[e[1:] for e in label_runs(labels)]):
-        hit = np.flatnonzero(predicted[a:b] == labels[a])
-        out.append(hit[0] / fps if hit.size else np.nan)
-    return np.array(out)
+        right = predicted[a:b] == labels[a]
+        if stable:
+            wrong = np.flatnonzero(~right)
+            k = 0 if wrong.size == 0 else wrong[-1] + 1     # the first frame after the last mistake
+            out.append(k / fps if k < right.size else np.nan)
+        else:
+            hit = np.flatnonzero(right)
+            out.append(hit[0] / fps if hit.size else np.nan)
+    return np.array(out, dtype=float)
 
 
-def score_online(predicted, sequences, first_frame=0):
+def anticipations(predicted, labels, fps):
+    """Seconds before each movement change from which the recogniser already names the new movement.
+
+    The length of the run at the end of the block before each change that
+    names the movement performed after it (0 if the block's last frame names
+    something else).
+
+    Parameters
+    ----------
+    predicted, labels : array_like of str, shape (n_frames,)
+    fps : float
+
+    Returns
+    -------
+    ndarray, shape (n_changes,)
+
+    Examples
+    --------
+    >>> anticipations(list("AABBBBBCC"), list("AAABBBBCC"), fps=1)
+    array([1., 0.])
+    """
+    predicted, labels = _check_online(predicted, labels, fps)
+    starts, ends = label_runs(labels)
+    return np.array([(b - _anticipation_start(predicted, labels, a, b)) / fps
+                     for a, b in zip(starts[:-1], ends[:-1])], dtype=float)
+
+
+def score_online(predicted, sequences, first_frame=0, stable=True):
     """Online accuracy and delays over test sequences.
 
     Parameters
@@ -511,6 +599,8 @@ def score_online(predicted, sequences, first_frame=0):
         The labelled test sequences.
     first_frame : int
         Frames before it are not scored (before a full derivative window no recogniser can decide).
+    stable : bool
+        Delays to stable recognition (default) or to the first naming (:func:`recognition_delays`).
 
     Returns
     -------
@@ -527,7 +617,7 @@ def score_online(predicted, sequences, first_frame=0):
     first_frame = check_int(first_frame, "first_frame", minimum=0)
     hits = sum(int(np.sum(np.asarray(p)[first_frame:] == s.labels[first_frame:])) for p, s in zip(predicted, sequences))
     n = sum(max(len(s) - first_frame, 0) for s in sequences)
-    delays = np.concatenate([recognition_delays(p, s.labels, s.fps) for p, s in zip(predicted, sequences)])
+    delays = np.concatenate([recognition_delays(p, s.labels, s.fps, stable) for p, s in zip(predicted, sequences)])
     return hits / n, n, delays
 
 
@@ -538,18 +628,57 @@ def confusion(frame):
 
 
 # --------------------------------------------------------------------------- rules
+def paired_counts(a, b):
+    """Segments only ``a`` names correctly, and only ``b`` does (the discordant pairs of a paired comparison).
+
+    Parameters
+    ----------
+    a, b : pandas.DataFrame
+        :meth:`MovementModels.classify_segments` tables of the same segments.
+
+    Returns
+    -------
+    (int, int)
+    """
+    keys = ["sequence", "start", "stop", "label"]
+    if not a[keys].reset_index(drop=True).equals(b[keys].reset_index(drop=True)):
+        raise ValueError("a and b must classify the same segments, in the same order")
+    right_a = (a.label == a.predicted).to_numpy()
+    right_b = (b.label == b.predicted).to_numpy()
+    return int(np.sum(right_a & ~right_b)), int(np.sum(right_b & ~right_a))
+
+
 OFFLINE_LEVEL = 0.9
 ONLINE_LEVEL = 0.8
-#: The rules for the paper-versus-replication table's "beyond the paper" rows,
-#: fixed with this module before the numbers were seen.
+SIGNIFICANCE = 0.05
+#: The rules for the paper-versus-replication table's "beyond the paper" rows.
+#: The offline and online rules were fixed with this module before the numbers
+#: were seen; the comparison with the baselines was first judged on whole
+#: repetitions, where every classifier was at the ceiling (a tie that said
+#: nothing), and was then moved, before it was run, to the prefixes.
 RULES = {
     "recognition_offline": f"the prototype VLMM (N = 5) names the movement of at least {OFFLINE_LEVEL:.0%} of "
-                           "held-out repetitions on every data set",
-    "recognition_vs_baselines": "the prototype VLMM's (N = 5) accuracy on held-out repetitions is above the "
-                                "first-order model's and the HMM's on every data set",
+                           f"held-out repetitions, and of their first {PREFIX_S:g} s, on every data set",
+    "recognition_vs_baselines": f"on the first {PREFIX_S:g} s of held-out repetitions the prototype VLMM (N = 5) "
+                                "names more segments correctly than the first-order model and than the HMM, on "
+                                "every data set, each by an exact one-sided sign test over the segments only one "
+                                f"of the two names (p < {SIGNIFICANCE:g}); fails if a baseline is better by the "
+                                "same test; inconclusive otherwise, and inconclusive (ceiling) where all three "
+                                "name every segment on every data set",
     "recognition_online": f"the structured model's template posterior and the VLMM's recent likelihood each "
                           f"name the movement at {ONLINE_LEVEL:.0%} or more of the test frames on every data set",
 }
+
+
+def _versus(acc_v, acc_b, vlmm_only, baseline_only):
+    """One baseline on one data set: "ceiling", "better", "worse" or "unclear" (for the VLMM)."""
+    if acc_v == 1.0 and acc_b == 1.0:
+        return "ceiling"
+    if vlmm_only > baseline_only and sign_test(vlmm_only, baseline_only, "greater") < SIGNIFICANCE:
+        return "better"
+    if baseline_only > vlmm_only and sign_test(baseline_only, vlmm_only, "greater") < SIGNIFICANCE:
+        return "worse"
+    return "unclear"
 
 
 def verdicts(table):
@@ -558,36 +687,54 @@ def verdicts(table):
     Parameters
     ----------
     table : pandas.DataFrame
-        Columns ``dataset, method, mode, accuracy, n`` with the method names of :data:`METHODS`.
+        Columns ``dataset, method, mode, accuracy, n`` with the method names
+        of :data:`METHODS` and the modes of :data:`MODES`, and for the
+        prefix rows of the baselines ``vlmm_only`` and ``method_only``
+        (:func:`paired_counts` against the VLMM, N = 5).
 
     Returns
     -------
     pandas.DataFrame
-        ``rule, text, values, verdict`` ("holds" or "fails"); ``values`` quotes
-        the accuracies the verdict rests on.
+        ``rule, text, values, verdict`` ("holds", "fails", "inconclusive" or
+        "inconclusive (ceiling)"); ``values`` quotes the accuracies (and
+        counts) the verdict rests on.
     """
     import pandas as pd
-    missing = {"dataset", "method", "mode", "accuracy", "n"} - set(table.columns)
+    missing = {"dataset", "method", "mode", "accuracy", "n", "vlmm_only", "method_only"} - set(table.columns)
     if missing:
         raise ValueError(f"table lacks columns {sorted(missing)}")
 
-    def acc(dataset, method, mode):
+    def row(dataset, method, mode):
         rows = table[(table.dataset == dataset) & (table.method == METHODS[method]) & (table["mode"] == MODES[mode])]
         if len(rows) != 1:
             raise ValueError(f"table needs one row for {dataset}, {METHODS[method]}, {MODES[mode]}; got {len(rows)}")
-        return float(rows.accuracy.iloc[0])
+        return rows.iloc[0]
+
+    def acc(dataset, method, mode):
+        return float(row(dataset, method, mode).accuracy)
 
     names = list(dict.fromkeys(table.dataset))
     rows = []
-    vals = {d: acc(d, "vlmm", "repetition") for d in names}
-    rows.append(("recognition_offline", all(v >= OFFLINE_LEVEL for v in vals.values()),
-                 "; ".join(f"{d} {v:.3f}" for d, v in vals.items())))
-    cmp = {d: (acc(d, "vlmm", "repetition"), acc(d, "first", "repetition"), acc(d, "hmm", "repetition"))
-           for d in names}
-    rows.append(("recognition_vs_baselines", all(v > f and v > h for v, f, h in cmp.values()),
-                 "; ".join(f"{d} VLMM {v:.3f}, first order {f:.3f}, HMM {h:.3f}" for d, (v, f, h) in cmp.items())))
+    vals = {d: (acc(d, "vlmm", "repetition"), acc(d, "vlmm", "prefix")) for d in names}
+    ok = all(min(v) >= OFFLINE_LEVEL for v in vals.values())
+    rows.append(("recognition_offline", "holds" if ok else "fails",
+                 "; ".join(f"{d} repetitions {r:.3f}, first {PREFIX_S:g} s {p:.3f}" for d, (r, p) in vals.items())))
+    status, quotes = [], []
+    for d in names:
+        v = acc(d, "vlmm", "prefix")
+        parts = [f"VLMM {v:.3f}"]
+        for key, name in (("first", "first order"), ("hmm", "HMM")):
+            r = row(d, key, "prefix")
+            a, b = int(r.vlmm_only), int(r.method_only)
+            status.append(_versus(v, float(r.accuracy), a, b))
+            p = sign_test(a, b, "greater") if a >= b else sign_test(b, a, "greater")
+            parts.append(f"{name} {float(r.accuracy):.3f} ({a}:{b}, p = {p:.2f})")
+        quotes.append(f"{d} first {PREFIX_S:g} s: " + ", ".join(parts))
+    verdict = ("inconclusive (ceiling)" if all(s == "ceiling" for s in status) else "fails" if "worse" in status
+               else "holds" if all(s == "better" for s in status) else "inconclusive")
+    rows.append(("recognition_vs_baselines", verdict,
+                 "; ".join(quotes) + " (a:b: segments only the VLMM, only the baseline names)"))
     on = {d: (acc(d, "structured", "online"), acc(d, "window", "online")) for d in names}
-    rows.append(("recognition_online", all(min(v) >= ONLINE_LEVEL for v in on.values()),
+    rows.append(("recognition_online", "holds" if all(min(v) >= ONLINE_LEVEL for v in on.values()) else "fails",
                  "; ".join(f"{d} structured {s:.3f}, VLMM window {w:.3f}" for d, (s, w) in on.items())))
-    return pd.DataFrame([dict(rule=r, text=RULES[r], values=v, verdict="holds" if ok else "fails")
-                         for r, ok, v in rows])
+    return pd.DataFrame([dict(rule=r, text=RULES[r], values=v, verdict=verdict) for r, verdict, v in rows])

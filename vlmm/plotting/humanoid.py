@@ -5,15 +5,24 @@ head a sphere at the head marker, standing on a floor disc. The meshes are
 built once and only their points move from frame to frame, so animating a
 sequence costs one render per frame. Rendering is off-screen through EGL (no
 display needed); the same input gives the same pixels.
+
+Two skeletons are drawn: :data:`HUMANOID`, the 13 markers of the synthetic
+capture (and of the "acting" recording, whose joints are in their order),
+and :data:`GAIT`, the 14 lower-body markers of the "gait" recording
+(:data:`vlmm.data.datasets.GAIT_MARKERS`: trunk, pelvis and legs, no head or
+arms), its left leg red and its right leg blue as in :mod:`vlmm.plotting.stick`.
 """
 import os
 
 os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
 
+from dataclasses import dataclass  # noqa: E402
+
 import numpy as np  # noqa: E402
 import pyvista as pv  # noqa: E402
 
 from .. import _io  # noqa: E402
+from ..data.datasets import GAIT_MARKERS  # noqa: E402
 from ..data.markers import BONES, MARKERS  # noqa: E402
 
 pv.OFF_SCREEN = True
@@ -24,65 +33,137 @@ LIMB = "#4a79b0"
 JOINT = "#24466e"
 HEAD = "#e0b48c"
 HEAD_RADIUS = 0.11
-_IDX = {m: i for i, m in enumerate(MARKERS)}
-# Bones drawn as lines between points; point 13 is the neck (mid-shoulders).
-_LINES = [(_IDX[a], _IDX[b]) for a, b in BONES if a != "head"] + [(13, _IDX["head"])]
+LEFT, RIGHT, TRUNK = "#c44e52", "#4c72b0", "#555555"
 
 
-def _skeleton_points(X):
-    neck = 0.5 * (X[_IDX["l_shoulder"]] + X[_IDX["r_shoulder"]])
-    return np.vstack([X, neck])
+@dataclass(frozen=True)
+class Skeleton:
+    """What to draw of a set of markers.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The markers, in the order of the poses' points.
+    derived : tuple of (str, tuple of str)
+        Extra points, each the mean of the named markers (e.g. the neck
+        between the shoulders), appended after the markers.
+    parts : tuple of (str, tuple of (str, str))
+        Groups of bones drawn in one colour: (colour, bones by point name).
+    joints : tuple of str
+        Points drawn as spheres.
+    head : str or None
+        The point a head sphere is drawn at.
+    feet : tuple of str
+        The floor goes just under the lowest of these.
+    camera : list
+        pyvista camera position (position, focal point, view up).
+    """
+    names: tuple
+    derived: tuple
+    parts: tuple
+    joints: tuple
+    head: object
+    feet: tuple
+    camera: list
+
+    def points(self, X):
+        """The markers and derived points of one pose X, shape (n_markers, 3)."""
+        X = np.asarray(X, float)
+        if X.shape != (len(self.names), 3):
+            raise ValueError(f"a pose must have shape ({len(self.names)}, 3), got {X.shape}")
+        idx = {m: i for i, m in enumerate(self.names)}
+        extra = [X[[idx[m] for m in of]].mean(axis=0) for _, of in self.derived]
+        return np.vstack([X] + extra) if extra else X
+
+    def index(self, name):
+        return (list(self.names) + [d for d, _ in self.derived]).index(name)
 
 
-def _floor_z(X):
-    # Object-centred data put the pelvis at the origin: the floor goes under the feet.
-    return float(X[[_IDX["l_ankle"], _IDX["r_ankle"]], 2].min()) - 0.07
+#: The synthetic capture's 13 markers; point 13 is the neck (mid-shoulders).
+HUMANOID = Skeleton(
+    names=tuple(MARKERS), derived=(("neck", ("l_shoulder", "r_shoulder")),),
+    parts=((LIMB, tuple((a, b) for a, b in BONES if a != "head") + (("neck", "head"),)),),
+    joints=tuple(m for m in MARKERS if m != "head"), head="head", feet=("l_ankle", "r_ankle"), camera=CAMERA)
+
+
+def _leg(s):
+    return ((f"{s}hip", f"{s}LEK"), (f"{s}LEK", f"{s}LM"), (f"{s}LM", f"{s}HEE"), (f"{s}HEE", f"{s}MT2"),
+            (f"{s}MT2", f"{s}LM"))
+
+
+#: The "gait" recording's 14 markers: the trunk from mid-trunk (C7 and the
+#: jugular notch) to mid-pelvis, the pelvis as its four iliac spines, each hip
+#: (the mean of its two spines) to knee to ankle, the foot as ankle, heel, toe.
+#: Seen from in front and to the left, lower than the humanoid's camera.
+GAIT = Skeleton(
+    names=tuple(GAIT_MARKERS),
+    derived=(("trunk", ("C7", "JN")), ("pelvis", ("LASIS", "RASIS", "LPSIS", "RPSIS")),
+             ("Lhip", ("LASIS", "LPSIS")), ("Rhip", ("RASIS", "RPSIS"))),
+    parts=((TRUNK, (("C7", "JN"), ("trunk", "pelvis"), ("LASIS", "RASIS"), ("RASIS", "RPSIS"),
+                    ("RPSIS", "LPSIS"), ("LPSIS", "LASIS"))),
+           (RIGHT, _leg("R")), (LEFT, _leg("L"))),
+    joints=tuple(GAIT_MARKERS), head=None, feet=("LHEE", "RHEE", "LMT2", "RMT2"),
+    camera=[(-2.9, 2.35, 0.45), (0.0, 0.0, -0.3), (0.0, 0.0, 1.0)])
 
 
 class _Scene:
-    """A plotter holding one humanoid whose pose can be changed in place."""
+    """A plotter holding one figure whose pose can be changed in place."""
 
-    def __init__(self, window_size):
+    def __init__(self, window_size, skeleton=HUMANOID):
+        self.skeleton = s = skeleton
         self.plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
         self.plotter.set_background("white")
-        zero = np.zeros((14, 3))
-        lines = np.hstack([[2, a, b] for a, b in _LINES])
-        self.bones = pv.PolyData(zero.copy(), lines=lines)
-        self.joints = pv.PolyData(zero[:13][[i for i, m in enumerate(MARKERS) if m != "head"]].copy())
+        n_points = len(s.names) + len(s.derived)
+        self.bones = [pv.PolyData(np.zeros((n_points, 3)), lines=np.hstack([[2, s.index(a), s.index(b)]
+                                                                            for a, b in bones]))
+                      for _, bones in s.parts]
+        self._joints = [s.index(m) for m in s.joints]
+        self.joints = pv.PolyData(np.zeros((len(self._joints), 3)))
         self.head_template = pv.Sphere(radius=HEAD_RADIUS, theta_resolution=24, phi_resolution=16)
         self.head = self.head_template.copy()
         self.floor_template = pv.Disc(center=(0, 0, 0), inner=0, outer=0.6, normal=(0, 0, 1), c_res=48)
         self.floor = self.floor_template.copy()
         p = self.plotter
         p.add_mesh(self.floor, color="#e6e6e6")
-        p.add_mesh(self.bones, color=LIMB, line_width=9, render_lines_as_tubes=True)
+        for (colour, _), mesh in zip(s.parts, self.bones):
+            p.add_mesh(mesh, color=colour, line_width=9, render_lines_as_tubes=True)
         p.add_mesh(self.joints, color=JOINT, point_size=13, render_points_as_spheres=True)
-        p.add_mesh(self.head, color=HEAD, smooth_shading=True)
-        p.camera_position = CAMERA
+        if s.head is not None:
+            p.add_mesh(self.head, color=HEAD, smooth_shading=True)
+        p.camera_position = s.camera
         p.camera.view_angle = 26.0
 
     def pose(self, X):
-        X = np.asarray(X, float)
-        self.bones.points = _skeleton_points(X)
-        self.joints.points = X[[i for i, m in enumerate(MARKERS) if m != "head"]]
-        self.head.points = self.head_template.points + X[_IDX["head"]]
-        self.floor.points = self.floor_template.points + np.array([0.0, 0.0, _floor_z(X)])
+        s = self.skeleton
+        P = s.points(X)
+        for mesh in self.bones:
+            mesh.points = P
+        self.joints.points = P[self._joints]
+        if s.head is not None:
+            self.head.points = self.head_template.points + P[s.index(s.head)]
+        # Object-centred data put the pelvis at the origin: the floor goes under the feet.
+        floor = float(P[[s.index(m) for m in s.feet], 2].min()) - 0.07
+        self.floor.points = self.floor_template.points + np.array([0.0, 0.0, floor])
         self.plotter.render()
 
 
-def render(poses, window_size=(260, 340)):
+def render(poses, window_size=(260, 340), skeleton=HUMANOID):
     """Render each pose to an RGB image with the same camera.
 
     Parameters
     ----------
-    poses : sequence of ndarray, shape (13, 3)
-        Markers in the order of :data:`vlmm.synthetic.markers.MARKERS`, metres.
+    poses : sequence of ndarray, shape (n_markers, 3)
+        Markers in the order of ``skeleton.names`` (for :data:`HUMANOID`,
+        :data:`vlmm.data.markers.MARKERS`), metres, object-centred.
+    window_size : (int, int)
+    skeleton : Skeleton
+        :data:`HUMANOID` or :data:`GAIT`.
 
     Returns
     -------
     list of ndarray of uint8, shape (h, w, 3)
     """
-    scene = _Scene(window_size)
+    scene = _Scene(window_size, skeleton)
     images = []
     for X in poses:
         scene.pose(X)
@@ -91,10 +172,13 @@ def render(poses, window_size=(260, 340)):
     return images
 
 
-def animate(poses, path, fps=25, window_size=(260, 340)):
-    """Write an animated GIF of a pose sequence (atomically) and return its path."""
+def animate(poses, path, fps=25, window_size=(260, 340), skeleton=HUMANOID):
+    """Write an animated GIF of a pose sequence (atomically) and return its path.
+
+    Parameters as for :func:`render`; ``fps`` is the GIF's frame rate.
+    """
     with _io.atomic_path(path) as tmp:
-        scene = _Scene(window_size)
+        scene = _Scene(window_size, skeleton)
         scene.plotter.open_gif(str(tmp), fps=fps)
         for X in poses:
             scene.pose(X)

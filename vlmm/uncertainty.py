@@ -1,0 +1,310 @@
+"""How sure a comparison on one recording is (beyond the paper).
+
+A real recording is one performance: there are no independent replicates to
+put an interval on a comparison, as notebook 07 does for the synthetic data.
+What can be resampled is the recording's own test part, and the Monte Carlo:
+
+* **prediction error** (equation 9): :func:`frame_errors` keeps each test
+  frame's errors (summed over its samples) instead of only their mean, so
+  that :func:`ratio_interval` can resample the test part in time, a *moving
+  block bootstrap* that draws the same blocks of frames for both models
+  (paired). Frames less than a horizon apart predict overlapping futures and
+  their errors are correlated; blocks of one horizon keep that dependence
+  inside a block. Independent Monte Carlo runs (each model's continuations
+  drawn again with another seed) show how much the ratio owes to the draws.
+* **events** (e.g. the next foot strike): :func:`cluster_difference`
+  resamples whole events with all the frames that predict them, paired, and
+  :func:`sign_test` counts the events one method gets closer than the other.
+
+:func:`interval_verdict` calls a comparison from its interval.
+
+>>> sign_test(4, 2)          # 4 of 6 events closer: no evidence either way
+0.6875
+>>> interval_verdict(0.95, 1.02, threshold=1.0)
+'inconclusive'
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import check_float, check_int, check_rng
+from .prediction import PredictionError, as_sequences, chain_errors
+
+LEVEL = 0.95
+
+
+@dataclass
+class FrameErrors:
+    """The errors of every continuation from every predicted test frame.
+
+    Attributes
+    ----------
+    sequence, frame : ndarray of int, shape (n,)
+        Which test sequence and frame each predicted frame is.
+    row : ndarray of int, shape (n_chains,)
+        The predicted frame (an index into ``frame``) each continuation starts from.
+    errors : ndarray of float32, shape (n_chains, horizon)
+        ||C^j_{t+T} - C*_{t+T}|| of every continuation j; NaN where it has no
+        prediction or there is no truth.
+    """
+    sequence: np.ndarray
+    frame: np.ndarray
+    row: np.ndarray
+    errors: np.ndarray
+
+    def __add__(self, other):
+        """Pool two sets of draws on the same frames (e.g. two Monte Carlo runs)."""
+        if not (np.array_equal(self.sequence, other.sequence) and np.array_equal(self.frame, other.frame)):
+            raise ValueError("can only pool errors on the same frames")
+        return FrameErrors(self.sequence, self.frame, np.concatenate([self.row, other.row]),
+                           np.concatenate([self.errors, other.errors]))
+
+    def sums(self):
+        """Per predicted frame: the sum of its continuations' errors and their number, each shape (n, horizon)."""
+        valid = np.isfinite(self.errors)
+        total = np.zeros((self.frame.size, self.errors.shape[1]))
+        count = np.zeros(total.shape, dtype=np.int64)
+        np.add.at(total, self.row, np.where(valid, self.errors, 0).astype(np.float64))
+        np.add.at(count, self.row, valid)
+        return total, count
+
+    def result(self):
+        """E_T over all frames and continuations, exactly as :func:`vlmm.predictor_error` computes it."""
+        valid = np.isfinite(self.errors)
+        count = valid.sum(axis=0)
+        with np.errstate(invalid="ignore"):
+            mean = np.where(valid, self.errors, 0).sum(axis=0, dtype=np.float64) / count
+            mad = np.where(valid, np.abs(self.errors - mean.astype(np.float32)), 0).sum(axis=0,
+                                                                                         dtype=np.float64) / count
+        return PredictionError(T=np.arange(1, self.errors.shape[1] + 1), mean=mean, mad=mad, count=count)
+
+    @property
+    def overall(self):
+        """Mean of E_T over T, as :attr:`vlmm.prediction.PredictionError.overall`."""
+        return self.result().overall
+
+
+def frame_errors(model, sequences, horizon, n_samples=20, rng=None, mode="stochastic", every=1):
+    """:func:`vlmm.predictor_error`, keeping every continuation's errors and the frame it starts from.
+
+    The same continuations are drawn, in the same order, as
+    :func:`~vlmm.predictor_error` draws them with the same ``rng``, so
+    ``frame_errors(...).result()`` is its result.
+
+    Parameters
+    ----------
+    model : PrototypeVLMM or StructuredModel
+        Fitted.
+    sequences : Sequence, ndarray of shape (n_frames, d), or a list of them
+    horizon, n_samples, rng, mode, every
+        As for :func:`~vlmm.predictor_error`.
+
+    Returns
+    -------
+    FrameErrors
+    """
+    seqs = as_sequences(sequences)
+    horizon = check_int(horizon, "horizon", minimum=1)
+    n_samples = check_int(n_samples, "n_samples", minimum=1)
+    every = check_int(every, "every", minimum=1)
+    rng = check_rng(rng)
+    for i, C in enumerate(seqs):
+        model.check_sequence(C, f"sequences[{i}]")
+    P = model.prototypes_
+    sequence, frame, row, errors = [], [], [], []
+    for i, C in enumerate(seqs):
+        frames = model.predictable_frames(C.shape[0])[::every]
+        cont = model.continuations(C, horizon, n_samples, rng, mode, frames=frames)
+        row.append(np.searchsorted(frames, cont.frame) + sum(f.size for f in frame))
+        errors.append(chain_errors(C, cont, P.configuration, P.velocity, horizon))
+        sequence.append(np.full(frames.size, i))
+        frame.append(frames)
+    return FrameErrors(*(np.concatenate(x) for x in (sequence, frame, row, errors)))
+
+
+def same_predictions(a, b):
+    """Did two models make exactly the same predictions (same frames, the same errors everywhere)?
+
+    With the same random numbers, two behaviour models that are one model
+    (e.g. a VLMM whose chosen N is 1 and the first-order model) give
+    identical errors; different models practically never do.
+    """
+    return (np.array_equal(a.sequence, b.sequence) and np.array_equal(a.frame, b.frame)
+            and np.array_equal(a.row, b.row) and np.array_equal(a.errors, b.errors, equal_nan=True))
+
+
+def same_frames(a, b):
+    """Per predicted frame: did the two models make the same predictions from it (every continuation's errors equal)?
+
+    Parameters
+    ----------
+    a, b : FrameErrors
+        On the same frames, with the same number of continuations from each.
+
+    Returns
+    -------
+    ndarray of bool, shape (n,)
+    """
+    if not (np.array_equal(a.sequence, b.sequence) and np.array_equal(a.frame, b.frame)):
+        raise ValueError("a and b must hold errors on the same frames")
+    oa, ob = np.argsort(a.row, kind="stable"), np.argsort(b.row, kind="stable")
+    if not np.array_equal(a.row[oa], b.row[ob]):
+        raise ValueError("a and b must hold as many continuations from every frame")
+    ea, eb = a.errors[oa], b.errors[ob]
+    chain = np.all((ea == eb) | (np.isnan(ea) & np.isnan(eb)), axis=1)
+    return np.bincount(a.row[oa], weights=~chain, minlength=a.frame.size) == 0
+
+
+def _block_sums(x, sequence, block):
+    """Sums of ``x`` over every window of ``block`` consecutive rows within one sequence, and each sequence's."""
+    sums, n_blocks = [], []
+    for s in np.unique(sequence):
+        rows = x[sequence == s]
+        L = min(block, rows.shape[0])
+        c = np.concatenate([np.zeros((1,) + rows.shape[1:]), np.cumsum(rows, axis=0)])
+        sums.append(c[L:] - c[:-L])
+        n_blocks.append(max(int(round(rows.shape[0] / L)), 1))
+    return sums, n_blocks
+
+
+def ratio_interval(a, b, block, n_boot=2000, rng=None, level=LEVEL):
+    """Paired moving-block bootstrap of the ratio of mean E_T, model ``a`` over model ``b``.
+
+    Each resample of a test sequence of n predicted frames is round(n / L)
+    blocks of L = ``block`` consecutive predicted frames, their starts drawn
+    uniformly; both models get the same blocks. The statistic is the one
+    reported, the mean over T of E_T (each E_T pooled over the resampled
+    frames and their samples), of ``a`` over that of ``b``.
+
+    Parameters
+    ----------
+    a, b : FrameErrors
+        On the same frames.
+    block : int
+        L, in predicted frames (a horizon is ``horizon // every`` of them).
+    n_boot : int
+    rng : numpy.random.Generator, int or None
+    level : float
+        Of the central percentile interval.
+
+    Returns
+    -------
+    ratio : float
+        On the test part as it is.
+    low, high : float
+        The central ``level`` interval of the bootstrap ratios.
+    """
+    if not (np.array_equal(a.sequence, b.sequence) and np.array_equal(a.frame, b.frame)):
+        raise ValueError("a and b must hold errors on the same frames")
+    block = check_int(block, "block", minimum=1)
+    n_boot = check_int(n_boot, "n_boot", minimum=1)
+    level = check_float(level, "level")
+    if not 0 < level < 1:
+        raise ValueError(f"level must lie strictly between 0 and 1, got {level}")
+    rng = check_rng(rng)
+    stacked = np.concatenate([*a.sums(), *b.sums()], axis=1)
+    sums, n_blocks = _block_sums(stacked, a.sequence, block)
+    draw = sum(s[rng.integers(0, s.shape[0], size=(n_boot, k))].sum(axis=1) for s, k in zip(sums, n_blocks))
+    H = a.errors.shape[1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_a = np.nanmean(draw[:, :H] / draw[:, H:2 * H], axis=1)
+        mean_b = np.nanmean(draw[:, 2 * H:3 * H] / draw[:, 3 * H:], axis=1)
+    ratios = mean_a / mean_b
+    tail = 100 * (1 - level) / 2
+    low, high = np.percentile(ratios, [tail, 100 - tail])
+    return a.overall / b.overall, float(low), float(high)
+
+
+def cluster_difference(errors_a, errors_b, cluster, n_boot=10000, rng=None, level=LEVEL):
+    """Paired bootstrap over clusters (events) of the difference in mean absolute error, ``a`` minus ``b``.
+
+    Parameters
+    ----------
+    errors_a, errors_b : ndarray, shape (n,)
+        Absolute errors of two methods at the same n frames (all finite).
+    cluster : ndarray, shape (n,)
+        The event each frame predicts; events are resampled with replacement,
+        each with all its frames.
+    n_boot : int
+    rng : numpy.random.Generator, int or None
+    level : float
+
+    Returns
+    -------
+    dict
+        ``difference`` (mean of a minus mean of b over all frames), ``low``,
+        ``high`` (the central ``level`` interval), ``closer``, ``farther``
+        (events whose mean error is lower, higher for a than for b) and
+        ``n_events``.
+    """
+    a, b = np.asarray(errors_a, float), np.asarray(errors_b, float)
+    cluster = np.asarray(cluster)
+    if not (a.shape == b.shape == cluster.shape) or a.ndim != 1 or a.size == 0:
+        raise ValueError(f"errors_a, errors_b and cluster must be 1-D of one non-zero length, got {a.shape}, "
+                         f"{b.shape} and {cluster.shape}")
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError("errors must be finite: score both methods on their common frames")
+    n_boot = check_int(n_boot, "n_boot", minimum=1)
+    rng = check_rng(rng)
+    ids, which = np.unique(cluster, return_inverse=True)
+    n = np.bincount(which).astype(float)
+    sa, sb = np.bincount(which, a), np.bincount(which, b)
+    pick = rng.integers(0, ids.size, size=(n_boot, ids.size))
+    diffs = (sa[pick].sum(axis=1) - sb[pick].sum(axis=1)) / n[pick].sum(axis=1)
+    tail = 100 * (1 - check_float(level, "level")) / 2
+    low, high = np.percentile(diffs, [tail, 100 - tail])
+    per_a, per_b = sa / n, sb / n
+    return dict(difference=float(a.mean() - b.mean()), low=float(low), high=float(high),
+                closer=int(np.sum(per_a < per_b)), farther=int(np.sum(per_a > per_b)), n_events=int(ids.size))
+
+
+def sign_test(wins, losses, alternative="two-sided"):
+    """Exact sign test (binomial, p = 1/2) of ``wins`` against ``losses`` (ties left out).
+
+    Parameters
+    ----------
+    wins, losses : int
+    alternative : {"two-sided", "greater"}
+        "greater": the probability of at least ``wins`` wins by chance.
+
+    Returns
+    -------
+    float
+        The p-value; 1 when there are no untied pairs.
+    """
+    from scipy.stats import binomtest
+    wins, losses = check_int(wins, "wins", minimum=0), check_int(losses, "losses", minimum=0)
+    if alternative not in ("two-sided", "greater"):
+        raise ValueError(f"alternative must be 'two-sided' or 'greater', got {alternative!r}")
+    if wins + losses == 0:
+        return 1.0
+    return float(binomtest(wins, wins + losses, 0.5, alternative=alternative).pvalue)
+
+
+def interval_verdict(low, high, threshold, below_is_better=True, identical=False):
+    """A comparison's verdict from its interval.
+
+    Parameters
+    ----------
+    low, high : float
+        The interval of the statistic (a ratio of errors, a difference).
+    threshold : float
+        No difference: 1 for a ratio, 0 for a difference.
+    below_is_better : bool
+        Whether the claim is that the statistic is below the threshold.
+    identical : bool
+        The two sides are one model: nothing to compare.
+
+    Returns
+    -------
+    str
+        "not applicable" if ``identical``; "holds" if the whole interval is on
+        the claim's side of the threshold, "fails" if it is all on the other
+        side, "inconclusive" if it holds the threshold.
+    """
+    if identical:
+        return "not applicable"
+    if low > high:
+        raise ValueError(f"the interval's low end {low} is above its high end {high}")
+    better, worse = (high < threshold, low > threshold) if below_is_better else (low > threshold, high < threshold)
+    return "holds" if better else "fails" if worse else "inconclusive"
