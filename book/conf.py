@@ -23,9 +23,11 @@ html_title = "vlmm: variable length Markov models of behaviour"
 
 extensions = ["myst_nb"]
 root_doc = "index"
-# The chapters, and their worked solutions once `notebooks/solutions/` exists;
-# nothing else in notebooks/ (READMEs, sanitize files) is a page.
-include_patterns = ["index.md", "notebooks/[0-9][0-9]-*.ipynb", "notebooks/solutions/*.ipynb"]
+# The course guide (reading order, study and run times), the chapters, and
+# their worked solutions once `notebooks/solutions/` exists; nothing else in
+# notebooks/ (sanitize files) is a page.
+include_patterns = ["index.md", "notebooks/README.md", "notebooks/[0-9][0-9]-*.ipynb",
+                    "notebooks/solutions/*.ipynb"]
 
 nb_execution_mode = "off"
 nb_merge_streams = True

@@ -1,6 +1,8 @@
 """The README shows what the tree holds, and its example runs."""
 import re
 
+import pytest
+
 from tools import readme as _readme
 from vlmm.paths import ROOT
 
@@ -11,6 +13,21 @@ def test_generated_blocks_are_in_sync():
     assert _readme.blocks_in_sync(), "README blocks differ from their files: run `make readme`"
     table = (ROOT / "figures" / "table_paper_vs_replication.md").read_text()
     assert table.strip() and table in README
+
+
+def test_a_missing_source_is_an_error_naming_it_and_its_command(tmp_path, monkeypatch):
+    monkeypatch.setitem(_readme.FILES, "notebook_timings", tmp_path / "bench" / "notebook_timings.md")
+    monkeypatch.setattr(_readme, "ROOT", tmp_path)
+    guide = "intro\n<!-- notebook_timings:start -->\nold\n<!-- notebook_timings:end -->\n"
+    with pytest.raises(FileNotFoundError, match=r"bench/notebook_timings\.md is missing.*`make bench` writes it"):
+        _readme.render(guide)
+    # With its source the block is filled, and a document without the block does not need the source.
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "bench" / "notebook_timings.md").write_text("| notebook | s |\n")
+    assert _readme.render(guide) == guide.replace("old\n", "| notebook | s |\n")
+    assert _readme.render("no blocks here\n") == "no blocks here\n"
+    with pytest.raises(ValueError, match="unknown generated blocks \\['timing'\\]"):
+        _readme.render("<!-- timing:start -->\n<!-- timing:end -->\n")
 
 
 def test_every_picture_and_link_exists():

@@ -1,11 +1,13 @@
 """Keep the README's generated blocks equal to the files that generate them.
 
 ``python tools/readme.py`` (``make readme``) replaces the text between
-``<!-- name:start -->`` and ``<!-- name:end -->`` in README.md: the gallery
-(figures, the paper's captions, and the verdicts and numbers read from
-``figures/table_paper_vs_replication.csv``), the paper-versus-replication
-table, and the benchmark and timing tables. :func:`blocks_in_sync` is what the
-tests check, so no result in the README is typed by hand.
+``<!-- name:start -->`` and ``<!-- name:end -->`` in README.md and
+notebooks/README.md: the gallery (figures, the paper's captions, and the
+verdicts and numbers read from ``figures/table_paper_vs_replication.csv``),
+the paper-versus-replication table, and the benchmark and timing tables
+(:data:`FILES`). A missing source is an error naming the file and the command
+that writes it, never an empty block. :func:`blocks_in_sync` is what the tests
+check, so no result in either document is typed by hand.
 """
 import re
 
@@ -17,12 +19,16 @@ from vlmm.paths import COMMITTED_FIGURES, ROOT
 README = ROOT / "README.md"
 # The documents with generated blocks: the README, and the notebooks' guide (its timings).
 DOCUMENTS = (README, ROOT / "notebooks" / "README.md")
+# Each block's source, and the command that writes it.
 FILES = {
     "table": COMMITTED_FIGURES / "table_paper_vs_replication.md",
     "behaviour": ROOT / "bench" / "results_behaviour.md",
     "timings": ROOT / "bench" / "timings.md",
     "notebook_timings": ROOT / "bench" / "notebook_timings.md",
+    "teaching": ROOT / "bench" / "teaching.md",
+    "bench": ROOT / "bench" / "results.md",
 }
+MADE_BY = {"table": "make figures", "gallery": "make figures"}  # the rest: make bench
 # (figure, the paper's caption, what it shows, table rows to summarise (quantity prefix), notebooks)
 GALLERY = [
     ("fig01a_shape_representation.png", "Fig. 1(a) Spline-based shape representation",
@@ -83,17 +89,41 @@ def _summary(table, prefix):
     return f" **{', '.join(verdicts)}** — {items}"
 
 
+def _missing(name, path):
+    command = MADE_BY.get(name, "make bench")
+    return FileNotFoundError(f"{path.relative_to(ROOT)} is missing: the generated block '{name}' is made from it; "
+                             f"`{command}` writes it")
+
+
 def gallery():
-    table = pd.read_csv(COMMITTED_FIGURES / "table_paper_vs_replication.csv", dtype=str)
+    source = COMMITTED_FIGURES / "table_paper_vs_replication.csv"
+    if not source.exists():
+        raise _missing("gallery", source)
+    table = pd.read_csv(source, dtype=str)
     lines = ["| | Paper's caption | What it shows; the claim on our data | Notebook |",
              "|---|---|---|---|"]
     for fig, caption, shows, prefix, notebooks in GALLERY:
         if not (COMMITTED_FIGURES / fig).exists():
-            continue
+            raise _missing("gallery", COMMITTED_FIGURES / fig)
         claim = _summary(table, prefix) if prefix else ""
         links = ", ".join(f"[{n}](notebooks/{NOTEBOOKS[n]})" for n in notebooks if n in NOTEBOOKS)
         lines.append(f"| ![](figures/{fig}) | {caption} | {shows}{claim} | {links} |")
     return "\n".join(lines) + "\n"
+
+
+def block(name):
+    """The generated text of one block, from its source (a missing source is an error, never an empty block)."""
+    if name == "gallery":
+        return gallery()
+    path = FILES[name]
+    if not path.exists():
+        raise _missing(name, path)
+    text = path.read_text()
+    if name == "bench":
+        if "## Fit time" in text:  # the results file's own title and intro stay there
+            text = text[text.index("## Fit time"):]
+        text = text.replace("## ", "#### ")
+    return text
 
 
 def _pattern(name):
@@ -101,16 +131,15 @@ def _pattern(name):
 
 
 def render(text):
-    """README text with every generated block replaced by its source."""
-    blocks = {name: path.read_text() if path.exists() else "" for name, path in FILES.items()}
-    bench = (ROOT / "bench" / "results.md")
-    bench_text = bench.read_text() if bench.exists() else ""
-    if "## Fit time" in bench_text:  # the results file's own title and intro stay there
-        bench_text = bench_text[bench_text.index("## Fit time"):]
-    blocks["bench"] = bench_text.replace("## ", "#### ")
-    blocks["gallery"] = gallery()
-    for name, content in blocks.items():
-        text = _pattern(name).sub(lambda m: m.group(1) + content + m.group(3), text)
+    """Document text with every generated block it holds replaced by its source."""
+    unknown = set(re.findall(r"<!-- (\S+):start -->", text)) - {"gallery", *FILES}
+    if unknown:
+        raise ValueError(f"unknown generated blocks {sorted(unknown)}: the blocks are gallery, {', '.join(FILES)}")
+    for name in ["gallery", *FILES]:
+        pattern = _pattern(name)
+        if pattern.search(text):
+            content = block(name)
+            text = pattern.sub(lambda m: m.group(1) + content + m.group(3), text)
     return text
 
 
