@@ -7,8 +7,9 @@ scratch folder). (Its prototypes may come from the cache of
 ``experiments.prototypes_for``, as they would for the student.) Then, in this tree, ``touch`` the library so
 ``make figures`` redoes everything (target 120 s), ``make figures`` again
 (nothing to do; target 3 s) and ``make test`` with .venv present (target
-180 s). The full rebuild starts with no cached prototypes, as a fresh clone. After the rebuild ``git status`` must be unchanged: the same seeds
-give byte-identical data, notebooks and figures.
+180 s). The full rebuild starts with no cached prototypes, as a fresh clone.
+After the rebuild ``git status`` must be unchanged: the same seeds give
+byte-identical data, notebooks and figures.
 
 Writes ``bench/timings.md`` (the README's timings table) and
 ``bench/notebook_timings.md`` (the table of notebooks/README.md).

@@ -89,8 +89,8 @@ def test_calibrated_level_is_the_level_nearest_the_papers_counts(monkeypatch):
     rows = []
     for v, (a, b) in {0.0: (400, 200), 0.5: (110, 55), 1.0: (90, 45)}.items():
         for r, jitter in enumerate((1.0, 1.1, 0.5)):
-            rows += [dict(dataset="toy", variability=v, replicate=r, statistic="prototype_N5_n_states", value=a * jitter),
-                     dict(dataset="toy", variability=v, replicate=r, statistic="structured_N4_n_states", value=b * jitter)]
+            for statistic, count in (("prototype_N5_n_states", a), ("structured_N4_n_states", b)):
+                rows.append(dict(dataset="toy", variability=v, replicate=r, statistic=statistic, value=count * jitter))
     table = pd.DataFrame(rows)
     summary = claims.regularity_summary(table)
     assert summary.loc[("toy", 0.5, "prototype_N5_n_states")].tolist() == pytest.approx([110.0, 55.0, 121.0])

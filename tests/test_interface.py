@@ -165,6 +165,7 @@ def test_issue_9_snippet_runs_as_written(name, tmp_path):
     tried = m1.window_selection_
     assert m1.window_ == tried["window"].iloc[-1] and tried["flicker"].iloc[-1] < FLICKER_LIMIT
     assert (tried["flicker"].iloc[:-1] >= FLICKER_LIMIT).all()
+    assert m2.window_ == m1.window_                      # both models default to the same rule
 
 
 @pytest.mark.parametrize("name", ["silhouette", "markers"])

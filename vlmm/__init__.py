@@ -4,10 +4,13 @@ A replication of Galata, Johnson and Hogg, "Learning Variable Length Markov
 Models of Behaviour", Computer Vision and Image Understanding 81 (2001).
 
 The parts, as the folders show them: the VLMM itself and what it is built
-from (:mod:`~vlmm.vlmm`, :mod:`~vlmm.configuration`, :mod:`~vlmm.prototypes`,
-:mod:`~vlmm.interpolation`, :mod:`~vlmm.dtw`); the behaviour models on top
-(:mod:`~vlmm.behaviour`, :mod:`~vlmm.structured`, :mod:`~vlmm.prediction`,
-:mod:`~vlmm.evaluation`); the data (:mod:`vlmm.data`); the figures
+from (:mod:`~vlmm.vlmm`, :mod:`~vlmm.counting`, :mod:`~vlmm.selection`,
+:mod:`~vlmm.configuration`, :mod:`~vlmm.prototypes`, :mod:`~vlmm.interpolation`,
+:mod:`~vlmm.dtw`); the behaviour models on top (:mod:`~vlmm.behaviour`,
+:mod:`~vlmm.structured`, :mod:`~vlmm.prediction`, :mod:`~vlmm.evaluation`);
+what goes beyond the paper (:mod:`~vlmm.recognition`, :mod:`~vlmm.occlusion`,
+:mod:`~vlmm.events`, :mod:`~vlmm.tuning`, :mod:`~vlmm.uncertainty`); the
+claims and the table (:mod:`~vlmm.claims`, :mod:`~vlmm.comparison`); the data (:mod:`vlmm.data`); the figures
 (:mod:`vlmm.plotting`); and the paper's numbers and our settings
 (:mod:`~vlmm.paper`, :mod:`~vlmm.experiments`).
 """

@@ -398,7 +398,7 @@ class StructuredModel(BehaviourModel):
         "max_memory", "epsilon", "key_speed", "key_merge", "cluster_threshold", "theta", "likelihood",
         "temperature", "current_template", "keys", "key_prior", "pause_merge", "min_pauses")
 
-    def __init__(self, n_prototypes=None, lam=None, window=None, max_memory=4, epsilon=1e-4, rng=None,
+    def __init__(self, n_prototypes=None, lam=None, window="auto", max_memory=4, epsilon=1e-4, rng=None,
                  prototypes=None, n_init=5, key_speed=0.45, key_merge=4.0, cluster_threshold=0.1, theta=0.05,
                  likelihood="paper", temperature=1.0, current_template="max", keys="speed", key_prior="ml",
                  pause_merge=8.0, min_pauses=3):
