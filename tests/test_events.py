@@ -1,11 +1,12 @@
 """Foot strikes: the detector, the next-strike prediction and the constant-cadence baseline (vlmm.events)."""
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from vlmm import NotFittedError, PrototypeVLMM, datasets, events
+from vlmm import NotFittedError, PrototypeVLMM, datasets, events, uncertainty
 from vlmm.prediction import predicted_frames
 
 HEEL = [("HEE", "forward", "max"), ("HEE", "up", "min")]  # the patterns two heel markers can show
@@ -240,3 +241,75 @@ def test_next_strike_predictions_on_real_gait(gait, gait_detector):
                                   events.constant_cadence(labelled_, frames, steps))
     with pytest.raises(ValueError, match="empty"):
         events.next_strike_predictions({}, gait_detector, test.C, test.extra["events"], steps, horizon=80)
+
+
+def test_error_by_lead_hand_worked():
+    # At 100 fps a frame is 10 ms. Lead times 5, 10 | 15 | 25 | (none in 30-40) | 45 is outside every bin.
+    truth = np.array([5.0, 10.0, 15.0, 25.0, 45.0])
+    predictions = {"exact": truth.copy(),
+                   "mixed": truth + np.array([1, -3, 0, np.nan, 7]),   # no prediction at lead 25
+                   "late": truth + 2}
+    table = events.error_by_lead(predictions, truth, [0, 10, 20, 30, 40], fps=100)
+    assert table.index.tolist() == ["0-100", "100-200", "200-300", "300-400"]
+    assert table.columns.tolist() == ["exact", "mixed", "late"]
+    np.testing.assert_array_equal(table["exact"], [0, 0, 0, np.nan])
+    # Lead 10 belongs to (0, 10]; each method is averaged over the frames where it predicts.
+    np.testing.assert_array_equal(table["mixed"], [(10 + 30) / 2, 0, np.nan, np.nan])
+    np.testing.assert_array_equal(table["late"], [20, 20, 20, np.nan])
+    with pytest.raises(ValueError, match="increasing edges"):
+        events.error_by_lead(predictions, truth, [0, 20, 10], fps=100)
+
+
+def test_strike_comparison_scores_the_common_frames():
+    # Three strikes (at frames 10, 20, 30) predicted from five frames; "other" has no prediction at frame 8,
+    # so it is left out for both methods compared.
+    frames = np.array([0, 5, 8, 15, 25])
+    truth = np.array([10, 5, 2, 5, 5], float)
+    predictions = {"model": truth + [1, -1, 9, 0, 2], "baseline": truth + [2, 2, 0, 1, 1],
+                   "other": np.where(frames == 8, np.nan, truth)}
+    row = events.strike_comparison(predictions, truth, frames, "model", "baseline", fps=100, n_boot=200, rng=4)
+    assert list(row) == list(uncertainty.COMPARISON_COLUMNS)
+    assert (row["dataset"], row["comparison"], row["model"], row["baseline"]) == ("gait", "foot_strike", "model",
+                                                                                 "baseline")
+    # In ms, on frames 0, 5, 15, 25: model 10, 10, 0, 20 and baseline 20, 20, 10, 10.
+    assert row["value"] == pytest.approx((40 - 60) / 4)
+    assert (row["closer"], row["farther"], row["n_events"]) == (2, 1, 3)
+    want = uncertainty.cluster_difference(np.array([10, 10, 0, 20.0]), np.array([20, 20, 10, 10.0]),
+                                          np.array([10, 10, 20, 30]), n_boot=200, rng=4)
+    assert (row["low"], row["high"]) == (want["low"], want["high"])
+    assert np.isnan([row["mc_low"], row["mc_high"], row["n_runs"], row["same_share"]]).all() and not row["identical"]
+    with pytest.raises(ValueError, match="not among the methods"):
+        events.strike_comparison(predictions, truth, frames, "model", "nobody", fps=100)
+
+
+def test_choose_on_validation_is_the_manual_steps():
+    """The choice on synthetic walking: the same table as the steps done by hand, and the rule's winners."""
+    C, ev = walking(n=1500, noise=0.0005, rng=np.random.default_rng(2))
+    train = datasets.Sequence(C, np.full(len(C), "walk"), np.zeros(len(C), int), fps=100, extra={"events": ev})
+    base = PrototypeVLMM(n_prototypes=16, lam=20, window=5, max_memory=1, rng=0, n_init=1).fit(C[:1050])
+    P = base.prototypes_
+
+    def candidates():
+        # "twin" is "first-order" again: the same predictions, so a tie, which the first listed must win.
+        return {"first-order": PrototypeVLMM(prototypes=P, max_memory=1, epsilon=0.0),
+                "twin": PrototypeVLMM(prototypes=P, max_memory=1, epsilon=0.0),
+                "vlmm": PrototypeVLMM(prototypes=P, max_memory=4)}
+
+    got = events.choose_on_validation(candidates(), events.StrikeDetector(["LHEE", "RHEE"], candidates=HEEL), train,
+                                      horizon=80, n_samples=3, seed=7)
+    assert got.frames == range(1050, 1500)
+    fit_events, val_events = events.events_in(ev, 0, 1050, 100), events.events_in(ev, 1050, 1500, 100)
+    models = {k: m.fit(C[:1050]) for k, m in candidates().items()}
+    detector = events.StrikeDetector(["LHEE", "RHEE"], candidates=HEEL).fit([C[:1050]], [fit_events])
+    frames, truth, predicted = events.next_strike_predictions(models, detector, C[1050:], val_events,
+                                                              events.step_times(fit_events), horizon=80,
+                                                              n_samples=3, seed=7)
+    del predicted[events.FLOOR]
+    pd.testing.assert_frame_equal(got.table, events.strike_errors(predicted, truth, frames, 100))
+    mae = got.table.set_index("method").mae_ms
+    assert mae["twin"] == mae["first-order"]  # (on this exact cycle the VLMM ties with them too)
+    best = min(mae[m] for m in models)
+    assert got.model == next(m for m in models if mae[m] == best) and got.model != "twin"
+    assert got.cadence == min(events.CADENCE, key=lambda m: (mae[m], events.CADENCE.index(m)))
+    with pytest.raises(ValueError, match="candidates is empty"):
+        events.choose_on_validation({}, detector, train, horizon=80)

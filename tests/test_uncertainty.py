@@ -175,3 +175,28 @@ def test_real_verdicts_follow_the_rules():
     better = _comparisons(high=0.99, mc_high=0.995, identical=False)
     assert [r["verdict"] for r in comparison.real_verdicts(better)][1] == "holds"
     assert comparison.real_verdicts(_comparisons(low=-5.3, high=-0.1))[3]["verdict"] == "holds"
+
+
+def test_ratio_comparisons_hand_worked():
+    # Two paired runs per model, one sequence of four frames, blocks of two (as test_ratio_interval_by_enumeration).
+    runs = {("toy", "a"): [_frames([1, 2, 4, 8]), _frames([1, 3, 4, 8])],
+            ("toy", "b"): [_frames([1, 1, 1, 1]), _frames([1, 1, 1, 1])]}
+    pairs = {"toy": {"a_vs_b": ("a", "b"), "a_vs_a": ("a", "a")}}
+    table = uncertainty.ratio_comparisons(runs, pairs, {"toy": 2}, n_boot=500, seed=13)
+    assert list(table.columns) == list(uncertainty.COMPARISON_COLUMNS)
+    assert table.comparison.tolist() == ["a_vs_b", "a_vs_a"] and table.baseline.tolist() == ["b", "a"]
+    a_vs_b = table.iloc[0]
+    assert a_vs_b.value == pytest.approx(31 / 8)                  # both runs pooled: (15 + 16) / 8 over 1
+    assert (a_vs_b.mc_low, a_vs_b.mc_high) == (15 / 4, 16 / 4)    # run by run
+    pooled_a, pooled_b = runs[("toy", "a")][0] + runs[("toy", "a")][1], runs[("toy", "b")][0] + runs[("toy", "b")][1]
+    want = uncertainty.ratio_interval(pooled_a, pooled_b, 2, n_boot=500, rng=np.random.default_rng(13))
+    assert (a_vs_b.value, a_vs_b.low, a_vs_b.high) == want
+    # Frame 0 has error 1 for both in both runs: the same predictions from one frame of four.
+    assert not a_vs_b.identical and a_vs_b.same_share == 0.25 and a_vs_b.n_runs == 2
+    assert table[["closer", "farther", "n_events"]].isna().all().all()
+    a_vs_a = table.iloc[1]
+    assert a_vs_a.identical and a_vs_a.same_share == 1.0
+    assert (a_vs_a.value, a_vs_a.low, a_vs_a.high, a_vs_a.mc_low, a_vs_a.mc_high) == (1, 1, 1, 1, 1)
+    with pytest.raises(ValueError, match="same, non-zero number"):
+        uncertainty.ratio_comparisons({("toy", "a"): runs[("toy", "a")], ("toy", "b"): runs[("toy", "b")][:1]},
+                                      {"toy": {"a_vs_b": ("a", "b")}}, {"toy": 2})

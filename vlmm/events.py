@@ -6,7 +6,11 @@ strikes in configuration vectors, observed or predicted, with a detector
 learned from labelled strikes (:class:`StrikeDetector`), asks a behaviour
 model's continuations when the next one comes (:func:`predict_next_strike`),
 and sets beside it the baseline a clinician would use: constant cadence
-(:func:`constant_cadence`).
+(:func:`constant_cadence`). Every method is scored on the same frames
+(:func:`strike_errors`, and by lead time :func:`error_by_lead`); which model
+and which baseline face each other is decided on the training part
+(:func:`choose_on_validation`), and the pair is compared over test strikes
+(:func:`strike_comparison`).
 
 The detector looks for one simple pattern per foot: an extremum of one
 coordinate of one marker in object-centred coordinates (the performer faces
@@ -30,12 +34,15 @@ behind the labelled strike are learned from the training frames.
 array([ 53., 103., 153., 203., 253., 303., 353.])
 """
 import itertools
+from typing import NamedTuple
 
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from ._checks import NotFittedError, check_array, check_float, check_index_array, check_int
 from .prediction import Continuations, predicted_frames
+from .tuning import holdout
+from .uncertainty import cluster_difference
 
 STRIKE = "Foot Strike"
 SIDES = ("Left", "Right")
@@ -47,6 +54,9 @@ CANDIDATES = (("HEE", "forward", "max"), ("HEE", "up", "min"), ("MT2", "up", "mi
 # Half-widths (frames) of the extremum's window tried, smallest first.
 RADII = (2, 3, 4, 6, 8, 12, 16, 24)
 EVENT_DTYPE = np.dtype([("frame", "f8"), ("context", "U16"), ("known", "f8")])
+# The methods :func:`next_strike_predictions` adds to the behaviour models.
+CADENCE = ("constant cadence (labelled strikes)", "constant cadence (detected strikes)")
+FLOOR = "detector on the true future (floor)"
 
 
 def labelled_strikes(events):
@@ -642,8 +652,179 @@ def next_strike_predictions(models, detector, C, events, steps, horizon, n_sampl
     predicted = {label: predict_next_strike(m, detector, C, frames, horizon=horizon, n_samples=n_samples,
                                             rng=np.random.default_rng(check_int(seed, "seed", minimum=0)))[0]
                  for label, m in models.items()}
-    predicted["constant cadence (labelled strikes)"] = constant_cadence(labelled, frames, steps)
-    predicted["constant cadence (detected strikes)"] = constant_cadence(
+    predicted[CADENCE[0]] = constant_cadence(labelled, frames, steps)
+    predicted[CADENCE[1]] = constant_cadence(
         np.sort(np.concatenate([labelled[:1], detector.detect(C)]), order="frame"), frames, steps)
-    predicted["detector on the true future (floor)"] = detector.next_strike_in(C, frames, horizon)
+    predicted[FLOOR] = detector.next_strike_in(C, frames, horizon)
     return frames, truth, predicted
+
+
+class Choice(NamedTuple):
+    """What :func:`choose_on_validation` chose, and the scores it chose by.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        :func:`strike_errors` of every candidate model and both baselines on the validation part.
+    model : str
+        The behaviour model with the lowest validation error.
+    cadence : str
+        The constant-cadence baseline (of :data:`CADENCE`) with the lowest validation error.
+    frames : range
+        The frames of the training sequence that validated.
+    """
+
+    table: object
+    model: str
+    cadence: str
+    frames: range
+
+
+def choose_on_validation(candidates, detector, sequence, horizon, n_samples=20, seed=0, fraction=0.7):
+    """Choose the behaviour model and the constant-cadence baseline that predict the next foot strike best,
+    on training data only.
+
+    The training sequence is split in time (:func:`vlmm.tuning.holdout`):
+    its first ``fraction`` of frames fits every candidate model, the
+    detector and the step times (:func:`step_times`), and the rest
+    validates. Every candidate and both baselines of
+    :func:`next_strike_predictions` predict the next strike from every
+    validation frame; the detector on the true future is a floor, not a
+    candidate, and is left out (so it drops no frame either). The lowest mean
+    absolute error (:func:`strike_errors`) wins among the models, and among
+    the baselines; ties go to the first listed.
+
+    Parameters
+    ----------
+    candidates : dict of str to PrototypeVLMM or StructuredModel
+        Unfitted models, on the same prototypes, in order of preference
+        for ties (the simpler first); each is fitted here on the fitting part.
+    detector : StrikeDetector
+        Unfitted (e.g. ``StrikeDetector(datasets.GAIT_MARKERS)``); fitted
+        here on the fitting part's labelled strikes.
+    sequence : vlmm.data.datasets.Sequence
+        The training part: ``C``, ``fps`` and labelled foot strikes in
+        ``extra["events"]`` (fields ``label``, ``context``, ``frame``), both
+        feet at least twice in the fitting part.
+    horizon, n_samples : int
+        As for :func:`predict_next_strike`.
+    seed : int
+        Of every model's continuations (:func:`next_strike_predictions`).
+    fraction : float
+        Share of the sequence that fits.
+
+    Returns
+    -------
+    Choice
+        ``table, model, cadence, frames``: the validation scores, the names
+        chosen, and the validation frames of ``sequence``.
+    """
+    if not candidates:
+        raise ValueError("candidates is empty: give at least one behaviour model")
+    fit, validate = holdout(sequence, fraction)
+    cut, n = len(fit[0]), len(sequence)
+    events = sequence.extra["events"]
+    fit_events, val_events = (events_in(events, a, b, sequence.fps) for a, b in ((0, cut), (cut, n)))
+    models = {label: m.fit(fit) for label, m in candidates.items()}
+    detector = detector.fit(fit, [fit_events])
+    frames, truth, predicted = next_strike_predictions(models, detector, validate[0], val_events,
+                                                       step_times(fit_events), horizon=horizon,
+                                                       n_samples=n_samples, seed=seed)
+    del predicted[FLOOR]
+    table = strike_errors(predicted, truth, frames, sequence.fps)
+    ranked = table.sort_values("mae_ms", kind="stable").method
+    return Choice(table, next(m for m in ranked if m in models), next(m for m in ranked if m in CADENCE),
+                  range(cut, n))
+
+
+def error_by_lead(predictions, truth, bins, fps):
+    """Mean absolute error of each method's time to the next strike, by the true time to it (the lead time).
+
+    Unlike :func:`strike_errors`, each method is averaged over every frame
+    where it predicts (a bin's frames are those of its lead times, not the
+    frames common to all methods).
+
+    Parameters
+    ----------
+    predictions : dict
+        Method name to predicted frames to the next strike, shape (n,); NaN where it has none.
+    truth : ndarray, shape (n,)
+        The labelled frames to the next strike (:func:`frames_to_next`).
+    bins : sequence of float
+        Increasing bin edges in frames: a frame with truth in (``bins[i]``,
+        ``bins[i + 1]``] is in bin i, one outside every bin is left out.
+    fps : float
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per bin, labelled by its edges in milliseconds
+        (``"0-100"``), one column per method: the mean absolute error in
+        milliseconds, NaN where a method has no prediction in the bin.
+
+    Examples
+    --------
+    >>> truth = np.array([5.0, 10.0, 15.0, 25.0])
+    >>> error_by_lead({"late": truth + 1, "early": truth - [2, 4, 0, 0]}, truth, [0, 10, 20], fps=100)
+             late  early
+    0-100    10.0   30.0
+    100-200  10.0    0.0
+    """
+    import pandas as pd
+
+    truth = np.asarray(truth, float)
+    fps = check_float(fps, "fps", minimum=1e-9)
+    if len(bins) < 2 or np.any(np.diff(bins) <= 0):
+        raise ValueError(f"bins must be at least two increasing edges, got {list(bins)}")
+    t_ms = 1000 / fps
+    lead = pd.cut(truth, bins)
+    table = pd.DataFrame({method: pd.Series(np.abs(np.asarray(p, float) - truth) * t_ms).groupby(
+        lead, observed=False).mean() for method, p in predictions.items()}, dtype=float)
+    table.index = [f"{a * t_ms:.0f}-{b * t_ms:.0f}" for a, b in zip(bins[:-1], bins[1:])]
+    return table
+
+
+def strike_comparison(predictions, truth, frames, model, baseline, fps, dataset="gait", n_boot=10000, rng=None):
+    """One method against another on the next foot strike, paired over strikes: a row of a comparison table.
+
+    Both are scored on the frames common to every method of
+    ``predictions`` (:func:`common_frames`, as :func:`strike_errors`
+    scores them), and the difference in mean absolute error, ``model``
+    minus ``baseline``, gets its interval from a bootstrap over the strikes
+    predicted, each with all its frames
+    (:func:`vlmm.uncertainty.cluster_difference`).
+
+    Parameters
+    ----------
+    predictions : dict
+        Method name to predicted frames to the next strike, shape (n,).
+    truth, frames : ndarray, shape (n,)
+        As for :func:`strike_errors`.
+    model, baseline : str
+        Keys of ``predictions``.
+    fps : float
+    dataset : str
+    n_boot : int
+    rng : numpy.random.Generator, int or None
+
+    Returns
+    -------
+    dict
+        The fields of :data:`vlmm.uncertainty.COMPARISON_COLUMNS`, with
+        ``comparison="foot_strike"``: ``value`` the difference in
+        milliseconds, ``low, high`` its interval, ``closer, farther`` the
+        strikes ``model`` predicts with a lower, higher mean error, of
+        ``n_events``; the Monte Carlo fields NaN.
+    """
+    for method in (model, baseline):
+        if method not in predictions:
+            raise ValueError(f"{method!r} is not among the methods {list(predictions)}")
+    truth, frames = np.asarray(truth, float), np.asarray(frames, float)
+    t_ms = 1000 / check_float(fps, "fps", minimum=1e-9)
+    ok = common_frames(predictions, truth)
+    a, b = (np.abs(np.asarray(predictions[m], float)[ok] - truth[ok]) * t_ms for m in (model, baseline))
+    paired = cluster_difference(a, b, frames[ok] + truth[ok], n_boot=n_boot, rng=rng)
+    return dict(dataset=dataset, comparison="foot_strike", model=model, baseline=baseline,
+                value=paired["difference"], low=paired["low"], high=paired["high"], mc_low=np.nan,
+                mc_high=np.nan, n_runs=np.nan, closer=paired["closer"], farther=paired["farther"],
+                n_events=paired["n_events"], identical=False, same_share=np.nan)

@@ -16,7 +16,10 @@ What can be resampled is the recording's own test part, and the Monte Carlo:
   resamples whole events with all the frames that predict them, paired, and
   :func:`sign_test` counts the events one method gets closer than the other.
 
-:func:`interval_verdict` calls a comparison from its interval.
+:func:`interval_verdict` calls a comparison from its interval, and
+:func:`ratio_comparisons` puts every ratio of one study, with both its
+intervals, in one table (:data:`COMPARISON_COLUMNS`, the columns that
+:func:`vlmm.comparison.real_verdicts` reads).
 
 >>> sign_test(4, 2)          # 4 of 6 events closer: no evidence either way
 0.6875
@@ -31,6 +34,11 @@ from ._checks import check_float, check_int, check_rng
 from .prediction import PredictionError, as_sequences, chain_errors
 
 LEVEL = 0.95
+# One row per comparison, as figures/fig14_comparisons.csv holds them and
+# vlmm.comparison.real_verdicts reads them: NaN where a field does not apply
+# (no Monte Carlo runs for an event comparison, no events for a ratio).
+COMPARISON_COLUMNS = ("dataset", "comparison", "model", "baseline", "value", "low", "high", "mc_low", "mc_high",
+                      "n_runs", "closer", "farther", "n_events", "identical", "same_share")
 
 
 @dataclass
@@ -213,6 +221,70 @@ def ratio_interval(a, b, block, n_boot=2000, rng=None, level=LEVEL):
     tail = 100 * (1 - level) / 2
     low, high = np.percentile(ratios, [tail, 100 - tail])
     return a.overall / b.overall, float(low), float(high)
+
+
+def ratio_comparisons(runs, pairs, block, n_boot=2000, seed=0, level=LEVEL):
+    """Ratios of mean E_T, each with its bootstrap interval and its range over Monte Carlo runs, as a table.
+
+    For every data set and every (model, baseline) pair of it: the ratio of
+    mean E_T on all runs pooled, its paired moving-block bootstrap interval
+    over test time (:func:`ratio_interval`, each comparison with a fresh
+    generator seeded with ``seed``), the smallest and largest ratio of one
+    run to the same run of the baseline, whether the two are one model
+    (:func:`same_predictions`) and the share of test frames from which they
+    make the same predictions (:func:`same_frames`).
+
+    Parameters
+    ----------
+    runs : dict of (str, str) to list of FrameErrors
+        (data set, model) to the model's independent Monte Carlo runs on that
+        data set's test frames; run i of every model is drawn with the same
+        seed, so that runs pair up.
+    pairs : dict of str to dict of str to (str, str)
+        Data set to ``{comparison: (model, baseline)}``; rows come in this order.
+    block : dict of str to int
+        Data set to the bootstrap's block length, in predicted frames (one
+        horizon is ``horizon // every`` of them).
+    n_boot : int
+    seed : int
+    level : float
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :data:`COMPARISON_COLUMNS`: ``value`` is the ratio,
+        ``low, high`` its bootstrap interval, ``mc_low, mc_high`` the range
+        over the ``n_runs`` runs; ``closer, farther, n_events`` are NaN.
+
+    Examples
+    --------
+    Two runs of one frame each, a model against itself:
+
+    >>> one = FrameErrors(np.zeros(1, int), np.zeros(1, int), np.zeros(1, int), np.ones((1, 2), np.float32))
+    >>> table = ratio_comparisons({("toy", "m"): [one, one]}, {"toy": {"m_vs_m": ("m", "m")}}, {"toy": 1}, n_boot=10)
+    >>> table[["value", "low", "high", "mc_low", "mc_high", "n_runs", "identical", "same_share"]].to_numpy().tolist()
+    [[1.0, 1.0, 1.0, 1.0, 1.0, 2, True, 1.0]]
+    """
+    import pandas as pd
+
+    seed = check_int(seed, "seed", minimum=0)
+    rows = []
+    for dataset, comparisons in pairs.items():
+        for comparison, (model, baseline) in comparisons.items():
+            a, b = runs[(dataset, model)], runs[(dataset, baseline)]
+            if len(a) != len(b) or not a:
+                raise ValueError(f"{model} has {len(a)} runs on {dataset} and {baseline} {len(b)}: "
+                                 f"give both the same, non-zero number of paired runs")
+            pooled_a, pooled_b = sum(a[1:], a[0]), sum(b[1:], b[0])
+            ratio, low, high = ratio_interval(pooled_a, pooled_b, block[dataset], n_boot=n_boot,
+                                              rng=np.random.default_rng(seed), level=level)
+            per_run = [x.overall / y.overall for x, y in zip(a, b)]
+            rows.append(dict(dataset=dataset, comparison=comparison, model=model, baseline=baseline, value=ratio,
+                             low=low, high=high, mc_low=min(per_run), mc_high=max(per_run), n_runs=len(a),
+                             closer=np.nan, farther=np.nan, n_events=np.nan,
+                             identical=same_predictions(pooled_a, pooled_b),
+                             same_share=float(same_frames(pooled_a, pooled_b).mean())))
+    return pd.DataFrame(rows, columns=list(COMPARISON_COLUMNS))
 
 
 def cluster_difference(errors_a, errors_b, cluster, n_boot=10000, rng=None, level=LEVEL):

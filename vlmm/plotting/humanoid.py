@@ -185,3 +185,48 @@ def animate(poses, path, fps=25, window_size=(260, 340), skeleton=HUMANOID):
             scene.plotter.write_frame()
         scene.plotter.close()
     return path
+
+
+def synthesis_strips(X_gait, X_acting, fps_gait, fps_acting, source="the prototype VLMM"):
+    """Synthesised gait and acting on one figure (notebook 09): side-view sticks and rendered humanoids.
+
+    (a) The whole gait sequence every 0.1 s as stick figures
+    (:func:`vlmm.plotting.stick.gait_strip`), (b) its first second rendered
+    every 0.1 s with :data:`GAIT`, (c) the acting sequence rendered every
+    second with :data:`HUMANOID`.
+
+    Parameters
+    ----------
+    X_gait : ndarray, shape (n_frames, 14, 3)
+        Gait markers in the order of :data:`vlmm.data.datasets.GAIT_MARKERS`,
+        object-centred metres (:func:`vlmm.data.motion.from_configuration`).
+    X_acting : ndarray, shape (n_frames, 13, 3)
+        Acting joints in the order of :data:`vlmm.data.markers.MARKERS`.
+    fps_gait, fps_acting : int
+        Frame rates (0.1 s of gait is ``fps_gait // 10`` frames).
+    source : str
+        What synthesised them, for the titles.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    import matplotlib.pyplot as plt
+
+    from .figures import humanoid_strip
+    from .stick import gait_strip
+
+    tenth = max(fps_gait // 10, 1)
+    shown_gait, shown = np.arange(0, min(fps_gait, len(X_gait)), tenth), np.arange(0, len(X_acting), fps_acting)
+    gait_images = render(X_gait[shown_gait], window_size=(150, 210), skeleton=GAIT)
+    images = render(X_acting[shown], window_size=(150, 210))
+    fig, axes = plt.subplots(3, 1, figsize=(11, 7.8), gridspec_kw=dict(height_ratios=[0.75, 1.1, 1.1]))
+    gait_strip(axes[0], X_gait, every=tenth,
+               title=f"(a) gait: {len(X_gait) / fps_gait:.0f} s synthesised by {source}, every 0.1 s (left leg red)")
+    humanoid_strip(gait_images, axes[1], labels=[f"{f / fps_gait:.1f} s" for f in shown_gait])
+    axes[1].set_title("(b) gait: its first second rendered, every 0.1 s", fontsize=10)
+    humanoid_strip(images, axes[2], labels=[f"{f / fps_acting:.0f} s" for f in shown])
+    axes[2].set_title(f"(c) acting: {len(X_acting) / fps_acting:.0f} s synthesised by {source}, every second",
+                      fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -1,4 +1,5 @@
-"""Figures of the measurements beyond the paper: recognition (Figure 12) and occlusion filling (Figure 13).
+"""Figures of the measurements beyond the paper: recognition (Figure 12), occlusion filling (Figure 13)
+and predicting the next foot strike on real gait (notebook 09).
 
 Imported on its own (``from vlmm.plotting import measured``); the house style
 is :func:`vlmm.plotting.setup`.
@@ -123,3 +124,46 @@ def gap_example(ax, truth, start, gap, fills, column, fps, context=None, title=N
     if title:
         ax.set_title(title, fontsize=9)
     plt.setp(ax.get_yticklabels(), fontsize=7)
+
+
+def strike_predictions(ax, frames, truth, predictions, fps, title=None):
+    """Predicted and true time to the next foot strike at every frame of a test part.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    frames : ndarray of int, shape (n,)
+        The frames predicted from (:func:`vlmm.events.next_strike_predictions`).
+    truth : ndarray, shape (n,)
+        Frames to the next labelled strike, drawn thick and grey beneath.
+    predictions : dict of str to ndarray, shape (n,)
+        Each method's prediction in frames, one line each (colours ``C0``, ``C1``, ... in order).
+    fps : float
+    title : str, optional
+    """
+    t_ms = 1000 / fps
+    ax.plot(frames * t_ms / 1000, truth * t_ms, color="k", lw=2.5, alpha=0.35, label="truth (labels)")
+    for label, p in predictions.items():
+        ax.plot(frames * t_ms / 1000, p * t_ms, lw=1, label=label)
+    ax.set_xlabel("test time (s)")
+    ax.set_ylabel("time to the next foot strike (ms)")
+    if title:
+        ax.set_title(title)
+    ax.legend(frameon=False, fontsize=7)
+
+
+def error_by_lead(ax, table, title=None):
+    """Each method's mean absolute error against the true time to the strike.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    table : pandas.DataFrame
+        :func:`vlmm.events.error_by_lead`: one row per lead-time bin, one column per method.
+    title : str, optional
+    """
+    table.plot(ax=ax, marker="o", ms=3, lw=1, legend=False)
+    ax.set_xlabel("true time to the strike (ms)")
+    ax.set_ylabel("mean absolute error (ms)")
+    if title:
+        ax.set_title(title)
