@@ -60,6 +60,15 @@ def main():
             print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
         t_claims = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.claims"], env=env)
         print(f"python -m vlmm.claims: {t_claims:.1f} s", flush=True)
+    # The notebook table first, and into the READMEs, so that the `make test` below checks them in sync.
+    today = datetime.date.today().isoformat()
+    table = ["| notebook | run time alone (s) | under 30 s |", "|---|---|---|"]
+    table += [f"| `{name}` | {t:.1f} | {'yes' if t < CLASSROOM else '**no**'} |" for name, t in rows]
+    table += [f"| all, one after another | {sum(t for _, t in rows):.0f} | – |"]
+    _io.write_text(HERE / "notebook_timings.md",
+                   f"Measured on {today} by `make bench`: each notebook executed alone, top to bottom, on this "
+                   "project's 2-core machine.\n\n" + "\n".join(table) + "\n")
+    timed(["make", "--no-print-directory", "readme"], env=ENV)
     before = git_status()
     make = ["make", "--no-print-directory"]
     # As a fresh clone would: no prototypes cached from earlier runs (.cache/prototypes).
@@ -72,7 +81,6 @@ def main():
     t_noop = timed(make + ["figures"], env=ENV)
     t_test = timed(make + ["test"], env=ENV)
     changed = sorted(set(after.splitlines()) - set(before.splitlines()))
-    today = datetime.date.today().isoformat()
 
     lines = [f"Measured on {today} on this project's 2-core machine by `make bench` "
              "(`bench/bench_build.py`); compare within one run.", "",
@@ -89,12 +97,6 @@ def main():
               "After the full `make figures`, these files differed from the tree: "
               + ", ".join(f"`{c[3:]}`" for c in changed) + "."), ""]
     _io.write_text(HERE / "timings.md", "\n".join(lines) + "\n")
-    table = ["| notebook | run time alone (s) | under 30 s |", "|---|---|---|"]
-    table += [f"| `{name}` | {t:.1f} | {'yes' if t < CLASSROOM else '**no**'} |" for name, t in rows]
-    table += [f"| all, one after another | {sum(t for _, t in rows):.0f} | – |"]
-    _io.write_text(HERE / "notebook_timings.md",
-                   f"Measured on {today} by `make bench`: each notebook executed alone, top to bottom, on this "
-                   "project's 2-core machine.\n\n" + "\n".join(table) + "\n")
     print("\n".join(lines + table))
 
 

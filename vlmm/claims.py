@@ -383,7 +383,7 @@ LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
 #: Replicates at each level (their seeds are replicates 0 .. n - 1 of the study at every level).
-REGULARITY_REPLICATES = 3
+REGULARITY_REPLICATES = 2
 
 
 def _regularity_jobs(names, levels, n_replicates, skip_default, **kwargs):
