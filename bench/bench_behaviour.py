@@ -41,7 +41,8 @@ def main():
     data = {n: datasets.load(n) for n in datasets.NAMES}
     for name, ds in data.items():
         s = experiments.SETTINGS[name]
-        t, protos = timed(lambda: experiments.prototypes_for(ds), args.repeat)
+        # Computed, not read from the prototype cache (.cache/prototypes), which would time a file read.
+        t, protos = timed(lambda: experiments.prototypes_for(ds, cache=False), args.repeat)
         rows.append((f"{name}: {s.n_prototypes} prototypes (scikit-learn k-means, 5 restarts)", t, None))
         model = PrototypeVLMM(prototypes=protos, max_memory=5, epsilon=paper.EPSILON).fit(ds.train)
         t, _ = timed(lambda: predictor_error(model, ds.test, horizon=s.horizon,
@@ -50,7 +51,7 @@ def main():
         rows.append((f"{name}: prototype VLMM N=5, prediction error over the test set "
                      f"(50 samples/frame, horizon {s.horizon})", t, 5 if name == "silhouette" else None))
         N = {"silhouette": 6, "markers": 4}[name]
-        t, sm = timed(lambda: StructuredModel(prototypes=experiments.prototypes_for(ds), max_memory=N).fit(
+        t, sm = timed(lambda: StructuredModel(prototypes=experiments.prototypes_for(ds, cache=False), max_memory=N).fit(
             ds.train), args.repeat)
         rows.append((f"{name}: fit the structured model N={N}, its prototypes included", t, 10))
         t, _ = timed(lambda: predictor_error(sm, ds.test, horizon=s.horizon,

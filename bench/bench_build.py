@@ -97,6 +97,8 @@ def main():
               "After the full `make figures`, these files differed from the tree: "
               + ", ".join(f"`{c[3:]}`" for c in changed) + "."), ""]
     _io.write_text(HERE / "timings.md", "\n".join(lines) + "\n")
+    # And this table into the README too, so that the tree is left in sync (tests/test_readme.py).
+    timed(["make", "--no-print-directory", "readme"], env=ENV)
     print("\n".join(lines + table))
 
 
