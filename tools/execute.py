@@ -13,8 +13,35 @@ import sys
 import tempfile
 from pathlib import Path
 
-import nbformat
-from nbclient import NotebookClient
+# nbformat imports jsonschema, which imports rfc3987_syntax (if installed, as jupyterlab's dependencies
+# install it) only to offer an "iri" format check; building that module's grammar takes 0.85 s of this
+# process's 2.1 s on this machine (python -X importtime), paid once per notebook. nbformat's notebook
+# schema has no "iri" formats, so without it validation is the same.
+sys.modules.setdefault("rfc3987_syntax", None)
+
+import nbformat  # noqa: E402
+from nbclient import NotebookClient  # noqa: E402
+
+
+def coalesce_streams(nb):
+    """Merge consecutive stdout (or stderr) outputs of a cell into one, as nbconvert's ``coalesce_streams``.
+
+    How the kernel splits one cell's printing into messages depends on timing
+    (under load a ``print`` may arrive as its text and its newline apart), so
+    without this a rerun on a busy machine could store the same text
+    differently.
+    """
+    for cell in nb.cells:
+        merged = []
+        for out in cell.get("outputs", []):
+            if (out.output_type == "stream" and merged and merged[-1].output_type == "stream"
+                    and merged[-1].name == out.name):
+                merged[-1].text += out.text
+            else:
+                merged.append(out)
+        if "outputs" in cell:
+            cell.outputs = merged
+    return nb
 
 
 def execute(path, timeout=600):
@@ -22,6 +49,7 @@ def execute(path, timeout=600):
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=timeout, kernel_name="python3", record_timing=False, store_widget_state=False,
                    resources={"metadata": {"path": str(path.parent)}}).execute()
+    coalesce_streams(nb)
     # Atomic, as vlmm._io writes (not imported here: this process stays light).
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".ipynb")
     try:
