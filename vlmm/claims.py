@@ -252,6 +252,16 @@ def _replicate_job(args):
     return args, replicate(*args[:2], **args[2])
 
 
+def _replicate_group(group):
+    """The jobs of one group in turn, in one process, so that they share :func:`_data`'s cached data."""
+    return [_replicate_job(job) for job in group]
+
+
+def _data_key(job):
+    name, r, kwargs = job
+    return name, r, kwargs.get("variability", 1.0)
+
+
 def run(names=datasets.NAMES, n_replicates=10, n_jobs=None, done=None, **kwargs):
     """Replicates 0 .. n_replicates - 1 of each data set, in parallel processes.
 
@@ -288,11 +298,17 @@ def _run_jobs(jobs, n_jobs, done=None):
     done = {} if done is None else done
     todo = [job for job in jobs if _job_key(job) not in done]
     n_jobs = os.cpu_count() if n_jobs is None else n_jobs
-    if n_jobs > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(min(n_jobs, len(todo))) as pool:
-            fresh = list(pool.map(_replicate_job, todo))
+    # Jobs on the same data (a replicate and its Monte Carlo draws) go to one process together, so the data
+    # are synthesised and the prototypes fitted once; the largest groups first, so that no core idles at the end.
+    groups = {}
+    for job in todo:
+        groups.setdefault(_data_key(job), []).append(job)
+    groups = sorted(groups.values(), key=len, reverse=True)
+    if n_jobs > 1 and len(groups) > 1:
+        with ProcessPoolExecutor(min(n_jobs, len(groups))) as pool:
+            fresh = [result for group in pool.map(_replicate_group, groups) for result in group]
     else:
-        fresh = [_replicate_job(job) for job in todo]
+        fresh = [result for group in groups for result in _replicate_group(group)]
     done = {**done, **{_job_key(job): stats for job, stats in fresh}}
     return [(job, done[_job_key(job)]) for job in jobs]
 

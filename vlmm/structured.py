@@ -591,10 +591,14 @@ class StructuredModel(BehaviourModel):
         tpl = self._tpl
         out = tpl.direct[pairs_from, pairs_to]
         u = rng.random(pairs_from.size) if mode == "stochastic" else None
-        for (i, j), rows in tpl.pairs.items():
-            sel = np.flatnonzero((pairs_from == i) & (pairs_to == j))
-            if sel.size == 0:
+        # Only the pairs that occur (often one: a single chain), each chain's u used where it was drawn.
+        n_keys = tpl.direct.shape[1]
+        code = pairs_from * n_keys + pairs_to
+        for c in np.unique(code):
+            rows = tpl.pairs.get((int(c) // n_keys, int(c) % n_keys))
+            if rows is None:
                 continue
+            sel = np.flatnonzero(code == c)
             if mode == "ml":
                 out[sel] = rows[np.argmax(tpl.prob[rows])]
             else:

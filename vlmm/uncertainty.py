@@ -70,10 +70,13 @@ class FrameErrors:
     def sums(self):
         """Per predicted frame: the sum of its continuations' errors and their number, each shape (n, horizon)."""
         valid = np.isfinite(self.errors)
-        total = np.zeros((self.frame.size, self.errors.shape[1]))
-        count = np.zeros(total.shape, dtype=np.int64)
-        np.add.at(total, self.row, np.where(valid, self.errors, 0).astype(np.float64))
-        np.add.at(count, self.row, valid)
+        shape = (self.frame.size, self.errors.shape[1])
+        # np.bincount over the flattened (frame, T) cell, not np.add.at (16 times slower here): both add each
+        # cell's terms one at a time in the order of the draws, in float64, so the sums are the same.
+        cell = (np.asarray(self.row, np.int64)[:, None] * shape[1] + np.arange(shape[1])).ravel()
+        total = np.bincount(cell, np.where(valid, self.errors, 0).astype(np.float64).ravel(), minlength=cell.size
+                            and shape[0] * shape[1]).reshape(shape)
+        count = np.bincount(cell[valid.ravel()], minlength=shape[0] * shape[1]).reshape(shape).astype(np.int64)
         return total, count
 
     def result(self):

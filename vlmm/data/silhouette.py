@@ -124,21 +124,33 @@ def _knee(hip, ankle, l1, l2, sign):
     return hip + a[:, None] * u + h[:, None] * perp
 
 
-def draw(j, t, image, value, body=Body()):
-    """Draw frame ``t`` of the figure with joints ``j`` into ``image`` (in place)."""
+def pixel_joints(j):
+    """Joint positions and the torso and feet polygons rounded to whole pixels, every frame at once.
+
+    The same numbers :func:`draw` would round frame by frame, in one pass
+    (rounding elementwise does not depend on how the frames are grouped).
+    """
+    px = {k: np.round(v).astype(int) for k, v in j.items()}
+    torso = np.stack([j["l_shoulder"], j["r_shoulder"], j["r_hip"] + [3, 0], j["l_hip"] - [3, 0]], axis=1)
+    px["torso"] = np.round(torso).astype(np.int32)
+    for s in "lr":
+        px[f"{s}_foot"] = np.round(j[f"{s}_ankle"] + [(-7 if s == "l" else 7), 2]).astype(int)
+    return px
+
+
+def draw(px, t, image, value, body=Body()):
+    """Draw frame ``t`` of the figure with pixel joints ``px`` (:func:`pixel_joints`) into ``image`` (in place)."""
     w = body.widths
+    at = {k: v[t].tolist() for k, v in px.items() if k != "torso"}
 
     def seg(a, b, width):
-        p, q = j[a][t], j[b][t]
-        cv2.line(image, tuple(np.round(p).astype(int)), tuple(np.round(q).astype(int)), value,
-                 thickness=width, lineType=cv2.LINE_8)
+        p, q = tuple(at[a]), tuple(at[b])
+        cv2.line(image, p, q, value, thickness=width, lineType=cv2.LINE_8)
         for pt in (p, q):
-            cv2.circle(image, tuple(np.round(pt).astype(int)), width // 2, value, -1, cv2.LINE_8)
+            cv2.circle(image, pt, width // 2, value, -1, cv2.LINE_8)
 
-    torso = np.array([j["l_shoulder"][t], j["r_shoulder"][t], j["r_hip"][t] + [3, 0],
-                      j["l_hip"][t] - [3, 0]])
-    cv2.fillConvexPoly(image, np.round(torso).astype(np.int32), value, cv2.LINE_8)
-    cv2.circle(image, tuple(np.round(j["head"][t]).astype(int)), int(body.head), value, -1, cv2.LINE_8)
+    cv2.fillConvexPoly(image, px["torso"][t], value, cv2.LINE_8)
+    cv2.circle(image, tuple(at["head"]), int(body.head), value, -1, cv2.LINE_8)
     seg("neck", "pelvis", 6)
     seg("neck", "head", w["neck"])
     for s in "lr":
@@ -146,9 +158,7 @@ def draw(j, t, image, value, body=Body()):
         seg(f"{s}_elbow", f"{s}_wrist", w["forearm"])
         seg(f"{s}_hip", f"{s}_knee", w["thigh"])
         seg(f"{s}_knee", f"{s}_ankle", w["shin"])
-        foot = j[f"{s}_ankle"][t] + [(-7 if s == "l" else 7), 2]
-        cv2.line(image, tuple(np.round(j[f"{s}_ankle"][t]).astype(int)),
-                 tuple(np.round(foot).astype(int)), value, w["foot"], cv2.LINE_8)
+        cv2.line(image, tuple(at[f"{s}_ankle"]), tuple(at[f"{s}_foot"]), value, w["foot"], cv2.LINE_8)
 
 
 def render(pose, rng, body=Body(), noise_sd=4.0):
@@ -165,7 +175,7 @@ def render(pose, rng, body=Body(), noise_sd=4.0):
         One empty frame, as a real camera would record before the person enters.
     """
     n = pose.shape[0]
-    j = joints(NEUTRAL + pose, body)
+    px = pixel_joints(joints(NEUTRAL + pose, body))
     yy = np.linspace(0, 1, FRAME)[:, None]
     scene = 150 + 25 * yy + 18 * gaussian_filter(rng.standard_normal((FRAME, FRAME)), 3.0) * 3
     cloth = 62 + 10 * gaussian_filter(rng.standard_normal((FRAME, FRAME)), 1.5) * 3
@@ -175,7 +185,7 @@ def render(pose, rng, body=Body(), noise_sd=4.0):
     img = np.empty((FRAME, FRAME), dtype=np.float32)
     for t in range(n):
         mask[:] = 0
-        draw(j, t, mask, 255, body)
+        draw(px, t, mask, 255, body)
         rng.standard_normal((FRAME, FRAME), dtype=np.float32, out=img)
         img *= noise_sd
         img += np.where(mask > 0, cloth, scene)
