@@ -30,6 +30,10 @@ from vlmm import _io  # noqa: E402
 CLASSROOM, FIGURES_BUDGET, NOOP_BUDGET, TEST_BUDGET = 30, 120, 3, 180
 ENV = dict(os.environ, TQDM_DISABLE="1", MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
            VTK_DEFAULT_OPENGL_WINDOW="vtkEGLRenderWindow", PYTHONHASHSEED="0")
+# `make bench` runs this script from a make at -j1 (one benchmark at a time); its MAKEFLAGS would make the
+# `make figures` timed below run one job at a time as well, not as a user's `make figures` (-j as many as cores).
+for _var in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES"):
+    ENV.pop(_var, None)
 
 
 def timed(cmd, **kwargs):
