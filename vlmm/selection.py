@@ -367,8 +367,12 @@ def _fold_losses(fold, start, stop, n_symbols, max_memory, grid, smoothing):
     bits = np.zeros(G)
     # Per buffer slot of the held-out block, the previous level's P (Kneser-Ney: q and the top P, per ε).
     size = stop - start
-    prev_p = np.zeros((size, G) if kn else size)
-    prev_top = np.zeros((size, G)) if kn else None
+    prev_p = None if kn else np.zeros(size)
+    # Kneser-Ney: a token's q and top P at a level depend on its pair only (a pair's context fixes every
+    # shorter one), so they are computed once per distinct pair (tens of thousands, against millions of
+    # token-levels) and each buffer slot keeps the row of its pair at the level above.
+    prev_row = np.zeros(size, np.int64) if kn else None
+    prev_q = prev_top = None
     n_held = 0
     for n in range(len(best_eps)):
         if n and not rank[n].any():
@@ -388,11 +392,13 @@ def _fold_losses(fold, start, stop, n_symbols, max_memory, grid, smoothing):
                 break
         if kn:
             w = int(k.max())  # thresholds at which some token still has this level in its PST
-            top, q = _kn_level(lv, pair, node, None if n == 0 else prev_p[slot, :w],
+            pairs, first, row, count = np.unique(pair, return_index=True, return_inverse=True, return_counts=True)
+            parent = None if n == 0 else prev_row[slot[first]]
+            top, q = _kn_level(lv, pairs, node[first], None if n == 0 else prev_q[parent, :w],
                                rank[n], inner_rank[n], w, K)
-            change = top if n == 0 else top - prev_top[slot, :w]
-            bits[:w] -= np.where(np.arange(w) < k[:, None], change, 0).sum(axis=0)
-            prev_p[slot, :w], prev_top[slot, :w] = q, top
+            change = top if n == 0 else top - prev_top[parent, :w]
+            bits[:w] -= (np.where(np.arange(w) < k[first][:, None], change, 0) * count[:, None]).sum(axis=0)
+            prev_row[slot], prev_q, prev_top = row.reshape(-1), q, top
         else:
             v, u = lv["count"][node], lv["distinct"][node]
             p = (lv["pc"][pair] + u * (1.0 / K if n == 0 else prev_p[slot])) / (v + u)
