@@ -5,7 +5,9 @@
 SHELL := /bin/bash
 .SHELLFLAGS := -eu -o pipefail -c
 .DELETE_ON_ERROR:
-NPROC := $(shell nproc 2>/dev/null || echo 2)
+# nproc counts the cores this process may use, but also obeys OMP_NUM_THREADS and
+# OMP_THREAD_LIMIT: those set the threads inside each job (below), not how many jobs.
+NPROC := $(shell env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc 2>/dev/null || echo 2)
 MAKEFLAGS += -j$(NPROC) --output-sync=target
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
