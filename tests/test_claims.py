@@ -43,9 +43,10 @@ def test_verdicts_from_replicates():
     values = [0.8, 0.85, 0.9, 0.95, 0.97]
     row = claims.summarise(_table(values)).iloc[0]
     assert (row.verdict, row.n_holding, row.n_replicates) == ("holds", 5, 5)
-    assert row.value == pytest.approx(0.9) and row.spread_high == pytest.approx(np.percentile(values, 97.5))
-    # 5 of 5: the exact (Clopper-Pearson) 95% interval is [0.025^(1/5), 1].
-    assert (row.holding_low, row.holding_high) == (pytest.approx(0.025 ** 0.2), 1.0)
+    assert row.value == pytest.approx(0.9) and row.ci_high == pytest.approx(np.percentile(values, 97.5))
+    # 5 of 5: the exact (Clopper-Pearson) 95% interval is [0.025^(1/5), 1]; 0 of 5: [0, 1 - 0.025^(1/5)].
+    assert claims.holding_interval(row.n_holding, row.n_replicates) == (pytest.approx(0.025 ** 0.2), 1.0)
+    assert claims.holding_interval(0, 5) == (0.0, pytest.approx(1 - 0.025 ** 0.2))
     # Some above 1: mixed; all above: fails.
     assert claims.summarise(_table([0.8, 0.9, 1.1])).iloc[0].verdict == "mixed"
     assert claims.summarise(_table([1.05, 1.2])).iloc[0].verdict == "fails"
@@ -64,10 +65,11 @@ def committed():
 def test_committed_claims_follow_from_committed_replicates(committed):
     again = claims.summarise(committed)
     stored = pd.read_csv(COMMITTED_FIGURES / "claims.csv")
-    assert list(again.columns) == ["claim", "dataset", "variant", "statistic", "value", "spread_low", "spread_high",
-                                   "n_replicates", "n_holding", "holding_low", "holding_high", "verdict"]
+    # Exactly the columns the replication-rigour issue asked for, in its order.
+    assert list(again.columns) == list(stored.columns) == ["claim", "dataset", "variant", "statistic", "value",
+                                                           "ci_low", "ci_high", "n_replicates", "n_holding", "verdict"]
     assert (again["verdict"] == stored["verdict"]).all() and (again["n_holding"] == stored["n_holding"]).all()
-    numbers = ["value", "spread_low", "spread_high", "holding_low", "holding_high"]
+    numbers = ["value", "ci_low", "ci_high"]
     np.testing.assert_allclose(again[numbers], stored[numbers], rtol=1e-5)
     assert (stored["n_replicates"] >= 10).all()
 

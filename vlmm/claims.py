@@ -16,23 +16,24 @@ this module before any replicate was run:
 * **random order**: that statistic is at most 0.8, clearly short of 0.95.
 
 Over R replicates a claim's value is the median of its statistic, its
-*spread* the 2.5th and 97.5th percentiles of the replicates' values (with
-ten replicates these lie near the second-smallest and second-largest: a
-range of what a fresh performer gives, not a confidence interval of the
-median), and its verdict is ``holds`` when the rule holds in every
-replicate and the spread lies on the rule's side of the threshold (for
-ratios: below 1; for "substantially", the median too at most 0.9),
-``fails`` when the rule holds in none, and ``mixed`` otherwise.
+interval (``ci_low``, ``ci_high``: the names the issue gave the columns) the
+2.5th and 97.5th percentiles of the replicates' values (with ten replicates
+these lie near the second-smallest and second-largest: a range of what a
+fresh performer gives, not a confidence interval of the median), and its
+verdict is ``holds`` when the rule holds in every replicate and the interval
+lies on the rule's side of the threshold (for ratios: below 1; for
+"substantially", the median too at most 0.9), ``fails`` when the rule holds
+in none, and ``mixed`` otherwise.
 
-"Mixed" covers anything from 1 to R - 1 replicates holding, so beside the
-verdict each claim carries a 95% Clopper-Pearson interval for the
-probability that its rule holds on a fresh replicate (``holding_low``,
-``holding_high``, from ``n_holding`` of R). It was added after the first
-results were seen and changes no verdict. The rules themselves and the
-first study landed in one commit, so that they were written first cannot be
-checked from the history; since then a test pins their text and thresholds
-(``tests/test_claims.py``), so a change to a rule is a deliberate, visible
-commit.
+"Mixed" covers anything from 1 to R - 1 replicates holding, so wherever a
+verdict is shown it carries a 95% Clopper-Pearson interval for the
+probability that its rule holds on a fresh replicate
+(:func:`holding_interval` of ``n_holding`` and ``n_replicates``). It was
+added after the first results were seen and changes no verdict. The rules
+themselves and the first study landed in one commit, so that they were
+written first cannot be checked from the history; since then a test pins
+their text and thresholds (``tests/test_claims.py``), so a change to a rule
+is a deliberate, visible commit.
 
 Replicates are cheaper than the headline figures in one place only, the
 Monte Carlo: 5 continuations from every third frame instead of 50 from
@@ -313,17 +314,20 @@ def _run_jobs(jobs, n_jobs, done=None):
     return [(job, done[_job_key(job)]) for job in jobs]
 
 
+#: The columns of ``figures/claims.csv``, as the replication-rigour issue specified them.
+COLUMNS = ("claim", "dataset", "variant", "statistic", "value", "ci_low", "ci_high", "n_replicates", "n_holding",
+           "verdict")
+
+
 def summarise(per_replicate):
     """``figures/claims.csv``: one row per claim, data set and variant, verdicts by :data:`RULES`.
 
-    Columns: claim, dataset, variant, statistic, value (the median over
-    replicates), spread_low, spread_high (their 2.5th and 97.5th
+    Columns (:data:`COLUMNS`): claim, dataset, variant, statistic, value (the
+    median over replicates), ci_low, ci_high (their 2.5th and 97.5th
     percentiles), n_replicates, n_holding (replicates in which the rule
-    holds), holding_low, holding_high (the Clopper-Pearson interval of the
-    probability that it holds in a fresh replicate), verdict.
+    holds), verdict.
     """
     import pandas as pd
-    from scipy.stats import binomtest
     table = per_replicate.pivot_table(index=["dataset", "replicate"], columns="statistic", values="value")
     rows = []
     for c in claims():
@@ -343,12 +347,21 @@ def summarise(per_replicate):
             verdict = "fails"
         else:
             verdict = "mixed"
-        ci = binomtest(int(holding), int(values.size)).proportion_ci(HOLDING_CONFIDENCE, method="exact")
         rows.append(dict(claim=c.claim, dataset=c.dataset, variant=c.variant, statistic=c.statistic,
-                         value=median, spread_low=low, spread_high=high, n_replicates=int(values.size),
-                         n_holding=int(holding), holding_low=float(ci.low), holding_high=float(ci.high),
-                         verdict=verdict))
-    return pd.DataFrame(rows)
+                         value=median, ci_low=low, ci_high=high, n_replicates=int(values.size),
+                         n_holding=int(holding), verdict=verdict))
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def holding_interval(n_holding, n_replicates, confidence=HOLDING_CONFIDENCE):
+    """95% Clopper-Pearson interval of the probability that a rule holds on a fresh replicate.
+
+    >>> [round(x, 3) for x in holding_interval(10, 10)]
+    [0.692, 1.0]
+    """
+    from scipy.stats import binomtest
+    ci = binomtest(int(n_holding), int(n_replicates)).proportion_ci(confidence, method="exact")
+    return float(ci.low), float(ci.high)
 
 
 #: Fresh Monte Carlo draws of one replicate in :func:`monte_carlo_table`.

@@ -15,7 +15,7 @@ import pandas as pd
 
 from . import experiments, paper
 from .claims import (LEVELS, REGULARITY_REPLICATES, RULES, SYNTHESIS_SAMPLES, calibrated_level, claims,
-                     regularity_summary)
+                     holding_interval, regularity_summary)
 from .data import datasets
 from .paths import COMMITTED_FIGURES
 
@@ -124,8 +124,9 @@ def _claims(rows, folder):
     rule_of = {(c.claim, c.dataset, c.variant): c.rule for c in claims()}
     for r in table.itertuples():
         rule = rule_of[(r.claim, r.dataset, r.variant)]
-        ours = (f"{r.value:.3f} [{r.spread_low:.3f}, {r.spread_high:.3f}]; holds in {r.n_holding}/{r.n_replicates} "
-                f"(95% CI {r.holding_low:.2f}–{r.holding_high:.2f})")
+        holding_low, holding_high = holding_interval(r.n_holding, r.n_replicates)
+        ours = (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}]; holds in {r.n_holding}/{r.n_replicates} "
+                f"(95% CI {holding_low:.2f}–{holding_high:.2f})")
         why = f"rule: {RULES[rule].text}"
         if r.claim.startswith("fig10") and r.verdict != "holds" and (r.dataset, r.variant) in diagnosis.index:
             d = diagnosis.loc[(r.dataset, r.variant)]
