@@ -392,13 +392,13 @@ def _fold_losses(fold, start, stop, n_symbols, max_memory, grid, smoothing):
                 break
         if kn:
             w = int(k.max())  # thresholds at which some token still has this level in its PST
-            pairs, first, row, count = np.unique(pair, return_index=True, return_inverse=True, return_counts=True)
+            pairs, first, row, count = _group(pair, lv["pc"].size)
             parent = None if n == 0 else prev_row[slot[first]]
             top, q = _kn_level(lv, pairs, node[first], None if n == 0 else prev_q[parent, :w],
                                rank[n], inner_rank[n], w, K)
             change = top if n == 0 else top - prev_top[parent, :w]
             bits[:w] -= (np.where(np.arange(w) < k[first][:, None], change, 0) * count[:, None]).sum(axis=0)
-            prev_row[slot], prev_q, prev_top = row.reshape(-1), q, top
+            prev_row[slot], prev_q, prev_top = row, q, top
         else:
             v, u = lv["count"][node], lv["distinct"][node]
             p = (lv["pc"][pair] + u * (1.0 / K if n == 0 else prev_p[slot])) / (v + u)
@@ -407,6 +407,25 @@ def _fold_losses(fold, start, stop, n_symbols, max_memory, grid, smoothing):
             bits -= np.cumsum(np.bincount(k, weights=change, minlength=G + 1)[::-1])[::-1][1:]
             prev_p[slot] = p
     return bits, n_held
+
+
+def _group(pair, n_pairs):
+    """``np.unique(pair, return_index=True, return_inverse=True, return_counts=True)`` for indices below ``n_pairs``.
+
+    By counting rather than sorting where the tokens outnumber the pairs (the
+    shallow levels, where most of the tokens are): the same sorted pairs,
+    first occurrences, inverse and counts.
+    """
+    if n_pairs > pair.size:
+        pairs, first, row, count = np.unique(pair, return_index=True, return_inverse=True, return_counts=True)
+        return pairs, first, row.reshape(-1), count
+    count = np.bincount(pair, minlength=n_pairs)
+    pairs = np.flatnonzero(count)
+    index = np.empty(n_pairs, np.int64)
+    index[pairs] = np.arange(pairs.size)
+    first = np.empty(n_pairs, np.int64)
+    first[pair[::-1]] = np.arange(pair.size - 1, -1, -1)  # the last write per pair is its first occurrence
+    return pairs, first[pairs], index[pair], count[pairs]
 
 
 def _kn_level(lv, pair, node, q_prev, rank, inner_rank, G, K):
