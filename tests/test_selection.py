@@ -358,5 +358,5 @@ def test_bad_kneser_ney_files(tmp_path):
 def test_grouping_by_counting_is_np_unique(n_tokens, n_pairs):
     pair = np.random.default_rng(n_tokens + n_pairs).integers(0, n_pairs, n_tokens)
     expected = np.unique(pair, return_index=True, return_inverse=True, return_counts=True)
-    for got, want in zip(sel._group(pair, n_pairs), expected):
+    for got, want in zip(sel.group_pairs(pair, n_pairs), expected):
         np.testing.assert_array_equal(got, want.reshape(-1))

@@ -392,7 +392,7 @@ def _fold_losses(fold, start, stop, n_symbols, max_memory, grid, smoothing):
                 break
         if kn:
             w = int(k.max())  # thresholds at which some token still has this level in its PST
-            pairs, first, row, count = _group(pair, lv["pc"].size)
+            pairs, first, row, count = group_pairs(pair, lv["pc"].size)
             parent = None if n == 0 else prev_row[slot[first]]
             top, q = _kn_level(lv, pairs, node[first], None if n == 0 else prev_q[parent, :w],
                                rank[n], inner_rank[n], w, K)
@@ -409,7 +409,7 @@ def _fold_losses(fold, start, stop, n_symbols, max_memory, grid, smoothing):
     return bits, n_held
 
 
-def _group(pair, n_pairs):
+def group_pairs(pair, n_pairs):
     """``np.unique(pair, return_index=True, return_inverse=True, return_counts=True)`` for indices below ``n_pairs``.
 
     By counting rather than sorting where the tokens outnumber the pairs (the
