@@ -32,14 +32,6 @@ def walking(n=600, period=100, lag=3, noise=0.0, rng=None):
 
 
 @pytest.fixture(scope="module")
-def gait():
-    try:
-        return datasets.load("gait")
-    except datasets.FetchError as exc:
-        pytest.skip(f"package registry unreachable: {exc}")
-
-
-@pytest.fixture(scope="module")
 def gait_detector(gait):
     return events.StrikeDetector(datasets.GAIT_MARKERS).fit([gait.train[0].C], [gait.train[0].extra["events"]])
 

@@ -7,14 +7,13 @@ import pytest
 
 from vlmm import PrototypeVLMM, StructuredModel, comparison, predictor_error, uncertainty
 
+import toy_behaviour as toy
+
 
 @pytest.fixture(scope="module")
 def eight():
     """A noisy figure of eight that pauses at both ends: a VLMM, the first-order model and a structured model."""
-    rng = np.random.default_rng(11)
-    t = np.linspace(0, 40 * np.pi, 4000)
-    phase = t - np.sin(2 * t) / 2
-    C = 0.5 + 0.3 * np.column_stack([np.cos(phase), np.sin(2 * phase)]) + 0.002 * rng.normal(size=(4000, 2))
+    C = toy.figure_eight()
     vlmm = PrototypeVLMM(n_prototypes=24, lam=10, window=7, max_memory=5, rng=0).fit(C[:3000])
     first = PrototypeVLMM(prototypes=vlmm.prototypes_, max_memory=1, epsilon=0.0).fit(C[:3000])
     structured = StructuredModel(prototypes=vlmm.prototypes_, max_memory=2).fit(C[:3000])

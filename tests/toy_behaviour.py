@@ -80,3 +80,14 @@ def routine(variants):
 
 
 TRAIN = "aabaab"   # P(a) = 4/6, P(b) = 2/6 by construction
+
+
+def figure_eight(n_frames=4000, seed=11):
+    """A second toy, with no structure known by construction: a noisy figure of eight that pauses at both ends.
+
+    Twenty laps over ``n_frames`` frames; tests train on the first 3000 and predict the rest.
+    """
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 40 * np.pi, n_frames)
+    phase = t - np.sin(2 * t) / 2
+    return 0.5 + 0.3 * np.column_stack([np.cos(phase), np.sin(2 * phase)]) + 0.002 * rng.normal(size=(n_frames, 2))

@@ -328,6 +328,104 @@ def as_sequences(sequences, name="sequences"):
     return out
 
 
+@dataclass
+class FrameErrors:
+    """The errors of every continuation from every predicted test frame.
+
+    Attributes
+    ----------
+    sequence, frame : ndarray of int, shape (n,)
+        Which test sequence and frame each predicted frame is.
+    row : ndarray of int, shape (n_chains,)
+        The predicted frame (an index into ``frame``) each continuation starts from.
+    errors : ndarray of float32, shape (n_chains, horizon)
+        ||C^j_{t+T} - C*_{t+T}|| of every continuation j; NaN where it has no
+        prediction or there is no truth.
+    """
+    sequence: np.ndarray
+    frame: np.ndarray
+    row: np.ndarray
+    errors: np.ndarray
+
+    def __add__(self, other):
+        """Pool two sets of draws on the same frames (e.g. two Monte Carlo runs)."""
+        if not (np.array_equal(self.sequence, other.sequence) and np.array_equal(self.frame, other.frame)):
+            raise ValueError("can only pool errors on the same frames")
+        return FrameErrors(self.sequence, self.frame, np.concatenate([self.row, other.row]),
+                           np.concatenate([self.errors, other.errors]))
+
+    def sums(self):
+        """Per predicted frame: the sum of its continuations' errors and their number, each shape (n, horizon)."""
+        valid = np.isfinite(self.errors)
+        shape = (self.frame.size, self.errors.shape[1])
+        # np.bincount over the flattened (frame, T) cell, not np.add.at (1.75 s of notebook 09's 18 s under
+        # cProfile): both add each cell's terms one at a time in the order of the draws, in float64, so the
+        # sums are the same.
+        cell = (np.asarray(self.row, np.int64)[:, None] * shape[1] + np.arange(shape[1])).ravel()
+        cells = shape[0] * shape[1]
+        total = np.bincount(cell, np.where(valid, self.errors, 0).astype(np.float64).ravel(), minlength=cells)
+        count = np.bincount(cell[valid.ravel()], minlength=cells).astype(np.int64)
+        return total.reshape(shape), count.reshape(shape)
+
+    def result(self):
+        """E_T over all frames and continuations (equation 9), mean and MAD: what :func:`predictor_error` returns."""
+        valid = np.isfinite(self.errors)
+        count = valid.sum(axis=0)
+        with np.errstate(invalid="ignore"):
+            mean = np.where(valid, self.errors, 0).sum(axis=0, dtype=np.float64) / count
+            mad = np.where(valid, np.abs(self.errors - mean.astype(np.float32)), 0).sum(axis=0,
+                                                                                         dtype=np.float64) / count
+        return PredictionError(T=np.arange(1, self.errors.shape[1] + 1), mean=mean, mad=mad, count=count)
+
+    @property
+    def overall(self):
+        """Mean of E_T over T, as :attr:`vlmm.prediction.PredictionError.overall`."""
+        return self.result().overall
+
+
+def frame_errors(model, sequences, horizon, n_samples=20, rng=None, mode="stochastic", every=1, progress=False):
+    """Every continuation's errors and the frame it starts from: :func:`predictor_error` before pooling.
+
+    :func:`predictor_error` is ``frame_errors(...).result()``; keeping the
+    errors per frame lets :mod:`vlmm.uncertainty` resample the test frames.
+
+    Parameters
+    ----------
+    model : PrototypeVLMM or StructuredModel
+        Fitted.
+    sequences : Sequence, ndarray of shape (n_frames, d), or a list of them
+    horizon, n_samples, rng, mode, every, progress
+        As for :func:`~vlmm.predictor_error` (no progress bar by default).
+
+    Returns
+    -------
+    FrameErrors
+    """
+    from tqdm.auto import tqdm
+
+    seqs = as_sequences(sequences)
+    horizon = check_int(horizon, "horizon", minimum=1)
+    n_samples = check_int(n_samples, "n_samples", minimum=1)
+    mode = check_mode(mode)
+    rng = check_rng(rng)
+    every = check_int(every, "every", minimum=1)
+    for i, C in enumerate(seqs):
+        model.check_sequence(C, f"sequences[{i}]")  # also: is the model fitted?
+    P = model.prototypes_
+    if progress is None:
+        # tqdm's notebook bar ignores TQDM_DISABLE, so it is read here (`make` sets it).
+        progress = os.environ.get("TQDM_DISABLE", "").lower() not in ("1", "true", "yes")
+    sequence, frame, row, errors = [], [], [], []
+    for i, C in enumerate(tqdm(seqs, desc="prediction error", leave=False, disable=not progress)):
+        frames = model.predictable_frames(C.shape[0])[::every]
+        cont = model.continuations(C, horizon, n_samples, rng, mode, frames=frames)
+        row.append(np.searchsorted(frames, cont.frame) + sum(f.size for f in frame))
+        errors.append(chain_errors(C, cont, P.configuration, P.velocity, horizon))
+        sequence.append(np.full(frames.size, i))
+        frame.append(frames)
+    return FrameErrors(*(np.concatenate(x) for x in (sequence, frame, row, errors)))
+
+
 def predictor_error(model, sequences, horizon=70, n_samples=50, rng=None, mode="stochastic", every=1,
                     progress=None):
     """Monte Carlo prediction error E_T (equation 9) of a behaviour model over test sequences.
@@ -355,30 +453,5 @@ def predictor_error(model, sequences, horizon=70, n_samples=50, rng=None, mode="
     -------
     PredictionError
     """
-    from tqdm.auto import tqdm
-
-    seqs = as_sequences(sequences)
-    horizon = check_int(horizon, "horizon", minimum=1)
-    n_samples = check_int(n_samples, "n_samples", minimum=1)
-    mode = check_mode(mode)
-    rng = check_rng(rng)
-    every = check_int(every, "every", minimum=1)
-    for i, C in enumerate(seqs):
-        model.check_sequence(C, f"sequences[{i}]")  # also: is the model fitted?
-    protos = model.prototypes_
-    Cp, Vp = protos.configuration, protos.velocity
-    if progress is None:
-        # tqdm's notebook bar ignores TQDM_DISABLE, so it is read here (`make` sets it).
-        progress = os.environ.get("TQDM_DISABLE", "").lower() not in ("1", "true", "yes")
-    errors = []
-    for C in tqdm(seqs, desc="prediction error", leave=False, disable=not progress):
-        frames = model.predictable_frames(C.shape[0])[::every]
-        errors.append(chain_errors(C, model.continuations(C, horizon, n_samples, rng, mode, frames=frames),
-                                   Cp, Vp, horizon))
-    errors = np.concatenate(errors)
-    valid = np.isfinite(errors)
-    count = valid.sum(axis=0)
-    with np.errstate(invalid="ignore"):
-        mean = np.where(valid, errors, 0).sum(axis=0, dtype=np.float64) / count
-        mad = np.where(valid, np.abs(errors - mean.astype(np.float32)), 0).sum(axis=0, dtype=np.float64) / count
-    return PredictionError(T=np.arange(1, horizon + 1), mean=mean, mad=mad, count=count)
+    # The continuations' errors kept per frame, then pooled: one computation of E_T (FrameErrors.result).
+    return frame_errors(model, sequences, horizon, n_samples, rng, mode, every, progress).result()

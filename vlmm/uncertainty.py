@@ -26,12 +26,12 @@ intervals, in one table (:data:`COMPARISON_COLUMNS`, the columns that
 >>> interval_verdict(0.95, 1.02, threshold=1.0)
 'inconclusive'
 """
-from dataclasses import dataclass
-
 import numpy as np
 
 from ._checks import check_float, check_int, check_rng
-from .prediction import PredictionError, as_sequences, chain_errors
+# FrameErrors and frame_errors live beside predictor_error, which is built on them; they are part of this
+# module's interface too.
+from .prediction import FrameErrors, frame_errors  # noqa: F401
 
 LEVEL = 0.95
 # One row per comparison, as figures/fig14_comparisons.csv holds them and
@@ -39,98 +39,6 @@ LEVEL = 0.95
 # (no Monte Carlo runs for an event comparison, no events for a ratio).
 COMPARISON_COLUMNS = ("dataset", "comparison", "model", "baseline", "value", "low", "high", "mc_low", "mc_high",
                       "n_runs", "closer", "farther", "n_events", "identical", "same_share")
-
-
-@dataclass
-class FrameErrors:
-    """The errors of every continuation from every predicted test frame.
-
-    Attributes
-    ----------
-    sequence, frame : ndarray of int, shape (n,)
-        Which test sequence and frame each predicted frame is.
-    row : ndarray of int, shape (n_chains,)
-        The predicted frame (an index into ``frame``) each continuation starts from.
-    errors : ndarray of float32, shape (n_chains, horizon)
-        ||C^j_{t+T} - C*_{t+T}|| of every continuation j; NaN where it has no
-        prediction or there is no truth.
-    """
-    sequence: np.ndarray
-    frame: np.ndarray
-    row: np.ndarray
-    errors: np.ndarray
-
-    def __add__(self, other):
-        """Pool two sets of draws on the same frames (e.g. two Monte Carlo runs)."""
-        if not (np.array_equal(self.sequence, other.sequence) and np.array_equal(self.frame, other.frame)):
-            raise ValueError("can only pool errors on the same frames")
-        return FrameErrors(self.sequence, self.frame, np.concatenate([self.row, other.row]),
-                           np.concatenate([self.errors, other.errors]))
-
-    def sums(self):
-        """Per predicted frame: the sum of its continuations' errors and their number, each shape (n, horizon)."""
-        valid = np.isfinite(self.errors)
-        shape = (self.frame.size, self.errors.shape[1])
-        # np.bincount over the flattened (frame, T) cell, not np.add.at (16 times slower here): both add each
-        # cell's terms one at a time in the order of the draws, in float64, so the sums are the same.
-        cell = (np.asarray(self.row, np.int64)[:, None] * shape[1] + np.arange(shape[1])).ravel()
-        total = np.bincount(cell, np.where(valid, self.errors, 0).astype(np.float64).ravel(), minlength=cell.size
-                            and shape[0] * shape[1]).reshape(shape)
-        count = np.bincount(cell[valid.ravel()], minlength=shape[0] * shape[1]).reshape(shape).astype(np.int64)
-        return total, count
-
-    def result(self):
-        """E_T over all frames and continuations, exactly as :func:`vlmm.predictor_error` computes it."""
-        valid = np.isfinite(self.errors)
-        count = valid.sum(axis=0)
-        with np.errstate(invalid="ignore"):
-            mean = np.where(valid, self.errors, 0).sum(axis=0, dtype=np.float64) / count
-            mad = np.where(valid, np.abs(self.errors - mean.astype(np.float32)), 0).sum(axis=0,
-                                                                                         dtype=np.float64) / count
-        return PredictionError(T=np.arange(1, self.errors.shape[1] + 1), mean=mean, mad=mad, count=count)
-
-    @property
-    def overall(self):
-        """Mean of E_T over T, as :attr:`vlmm.prediction.PredictionError.overall`."""
-        return self.result().overall
-
-
-def frame_errors(model, sequences, horizon, n_samples=20, rng=None, mode="stochastic", every=1):
-    """:func:`vlmm.predictor_error`, keeping every continuation's errors and the frame it starts from.
-
-    The same continuations are drawn, in the same order, as
-    :func:`~vlmm.predictor_error` draws them with the same ``rng``, so
-    ``frame_errors(...).result()`` is its result.
-
-    Parameters
-    ----------
-    model : PrototypeVLMM or StructuredModel
-        Fitted.
-    sequences : Sequence, ndarray of shape (n_frames, d), or a list of them
-    horizon, n_samples, rng, mode, every
-        As for :func:`~vlmm.predictor_error`.
-
-    Returns
-    -------
-    FrameErrors
-    """
-    seqs = as_sequences(sequences)
-    horizon = check_int(horizon, "horizon", minimum=1)
-    n_samples = check_int(n_samples, "n_samples", minimum=1)
-    every = check_int(every, "every", minimum=1)
-    rng = check_rng(rng)
-    for i, C in enumerate(seqs):
-        model.check_sequence(C, f"sequences[{i}]")
-    P = model.prototypes_
-    sequence, frame, row, errors = [], [], [], []
-    for i, C in enumerate(seqs):
-        frames = model.predictable_frames(C.shape[0])[::every]
-        cont = model.continuations(C, horizon, n_samples, rng, mode, frames=frames)
-        row.append(np.searchsorted(frames, cont.frame) + sum(f.size for f in frame))
-        errors.append(chain_errors(C, cont, P.configuration, P.velocity, horizon))
-        sequence.append(np.full(frames.size, i))
-        frame.append(frames)
-    return FrameErrors(*(np.concatenate(x) for x in (sequence, frame, row, errors)))
 
 
 def same_predictions(a, b):
