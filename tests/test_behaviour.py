@@ -274,6 +274,10 @@ def test_generation_frames_and_reproducibility(silhouette_model):
     assert knots.times[0] == 0 and np.all(np.diff(knots.times) > 0) and knots.times[-1] >= 49
     spline = CubicHermiteSpline(knots.times, P.configuration[knots.tokens], P.velocity[knots.tokens])
     np.testing.assert_allclose(C, spline(np.arange(50)), atol=1e-12)
+    # generate_knots: the same draws, so the same knots, without the frames.
+    only = model.generate_knots(50, rng=3)
+    np.testing.assert_array_equal(only.tokens, knots.tokens)
+    np.testing.assert_array_equal(only.times, knots.times)
 
 
 def test_pipeline_refuses_bad_input(rng):

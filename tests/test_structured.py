@@ -294,7 +294,11 @@ def test_structured_prediction_runs_and_refuses_bad_input(fitted):
     assert np.isfinite(err.mean).all() and (err.count > 0).all()
     labels = template_labels(sm, ds.train)
     per_rep = templates_per_repetition(sm, ds.train, labels)
-    blocks = movement_blocks(sm.generate(300, rng=1, return_knots=True)[1], labels, per_rep)
+    knots = sm.generate(300, rng=1, return_knots=True)[1]
+    only = sm.generate_knots(300, rng=1)
+    for field in ("tokens", "times", "templates", "template_frames"):
+        np.testing.assert_array_equal(getattr(only, field), getattr(knots, field))
+    blocks = movement_blocks(only, labels, per_rep)
     assert all(lab in ("E1", "E2", "E3", "S") for lab, _ in blocks)
     with pytest.raises(ValueError, match="dimensions"):
         predictor_error(sm, C[:, :20], horizon=5)

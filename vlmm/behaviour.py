@@ -277,6 +277,25 @@ class BehaviourModel:
         knots : Knots
             With ``return_knots=True``.
         """
+        knots, chain = self._sample_knots(n_frames, rng, mode, start)
+        P = self.prototypes_
+        C, _ = hermite(P.configuration[knots.tokens], P.velocity[knots.tokens], times=np.arange(n_frames))
+        if not return_knots:
+            return C
+        return C, self._describe(knots, chain)
+
+    def generate_knots(self, n_frames, rng=None, mode="stochastic", start=None):
+        """The :class:`Knots` of :meth:`generate`, without interpolating the frames.
+
+        The same random draws as ``generate(n_frames, rng, mode, start,
+        return_knots=True)``, so the same knots, at a fraction of the cost
+        when only the sequence of prototypes (or atomic behaviours) matters,
+        as for the order statistics of Figure 9.
+        """
+        return self._describe(*self._sample_knots(n_frames, rng, mode, start))
+
+    def _sample_knots(self, n_frames, rng, mode, start):
+        """Knots (tokens and times) reaching frame ``n_frames - 1``, and the chain they came from."""
         self._check_fitted()
         n_frames = check_int(n_frames, "n_frames", minimum=1)
         mode = check_mode(mode)
@@ -288,12 +307,7 @@ class BehaviourModel:
             tokens, length = np.hstack([tokens[:, :length[0]], new[:, :new_length[0]]]), length + new_length
             times = self._knots(tokens[0])
         last = int(np.searchsorted(times, n_frames - 1)) + 1
-        tokens, times = tokens[0, :last], times[:last]
-        P = self.prototypes_
-        C, _ = hermite(P.configuration[tokens], P.velocity[tokens], times=np.arange(n_frames))
-        if not return_knots:
-            return C
-        return C, self._describe(Knots(tokens, times), chain)
+        return Knots(tokens[0, :last], times[:last]), chain
 
     def _knots(self, tokens):
         return np.concatenate([[0.0], np.cumsum(self._between[tokens[:-1], tokens[1:]])])

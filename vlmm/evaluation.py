@@ -345,7 +345,8 @@ def order_fractions(blocks, routine):
 def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed=1000):
     """:func:`order_fractions` over ``n_samples`` entirely synthetic sequences of a structured model.
 
-    Sample k is ``model.generate(n_frames, rng=seed + k)``; its templates
+    Sample k is ``model.generate(n_frames, rng=seed + k)`` (its knots only:
+    :meth:`~vlmm.behaviour.BehaviourModel.generate_knots`); its templates
     are labelled by their training instances (:func:`movement_blocks`).
 
     Returns
@@ -355,7 +356,7 @@ def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed
     """
     labels = template_labels(model, sequences)
     per_rep = templates_per_repetition(model, sequences, labels)
-    blocks = [movement_blocks(model.generate(n_frames, rng=seed + k, return_knots=True)[1], labels, per_rep)
+    blocks = [movement_blocks(model.generate_knots(n_frames, rng=seed + k), labels, per_rep)
               for k in range(n_samples)]
     return dict(order_fractions(blocks, routine), samples=n_samples)
 
