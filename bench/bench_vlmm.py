@@ -21,6 +21,7 @@ import argparse
 import bz2
 import json
 import lzma
+import re
 import resource
 import subprocess
 import sys
@@ -29,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import spearmanr
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
@@ -141,6 +143,50 @@ def fold_overlap(train, test, n, cv=5):
         in_folds.append(np.mean([g in others for g in grams(folds[f])]))
     seen = set(grams(train))
     return float(np.mean(in_folds)), float(np.mean([g in seen for g in grams(test)]))
+
+
+def licence_starts(text):
+    """Byte offsets where each licence of the text corpus begins.
+
+    A licence begins at its title, a centred line "GNU ... License" (any case)
+    directly followed by a "Version ..." line; the section headers that repeat
+    a licence's name inside it are not followed by one.
+    """
+    lines = text.split(b"\n")
+    offsets = np.cumsum([0] + [len(line) + 1 for line in lines])
+    return [int(offsets[i]) for i in range(len(lines) - 1)
+            if re.fullmatch(rb"\s+GNU [A-Za-z ]+LICEN[SC]E\s*", lines[i].upper())
+            and re.match(rb"\s+VERSION ", lines[i + 1].upper())]
+
+
+def leave_one_licence_out(codes, starts, n_symbols, memories, cv=5):
+    """Judge ``epsilon="auto"`` on each licence in turn, trained on the others (nested evaluation).
+
+    Each licence is held out once; the model is chosen by ``epsilon="auto"``
+    on the other licences (one sequence each, so the inner folds are whole
+    licences) and scored on the held-out one, against the best single fit of
+    the grid on the same split. Returns rows of (licence index, N, smoothing,
+    chosen ε, its held-out loss, best grid ε, its held-out loss).
+    """
+    from vlmm import VLMM
+    docs = np.split(codes, starts[1:])
+    rows = []
+    for h, held_out in enumerate(docs):
+        train = [d for i, d in enumerate(docs) if i != h]
+        for N in memories:
+            for sm in SMOOTHINGS:
+                auto = VLMM(max_memory=N, epsilon="auto", smoothing=sm, cv=cv).fit(train, n_symbols=n_symbols)
+                grid = {e: VLMM(max_memory=N, epsilon=e, smoothing=sm).fit(train, n_symbols=n_symbols)
+                        .log_loss(held_out) for e in EPSILONS}
+                best = min(grid, key=grid.get)
+                rows.append((h, N, sm, auto.epsilon_, auto.log_loss(held_out), best, grid[best]))
+    return rows
+
+
+def seen_share(others, held_out, n):
+    """Share of the n-grams of ``held_out`` (bytes) that occur in any of ``others``."""
+    seen = {o[i:i + n] for o in others for i in range(len(o) - n + 1)}
+    return float(np.mean([held_out[i:i + n] in seen for i in range(len(held_out) - n + 1)]))
 
 
 def save_source_data(path, src, n_train, n_test, rng, n_sequences=10):
@@ -329,7 +375,8 @@ def main():
         met = "met" if max(ratio, ratio_default) <= 5 else "not met"
         cost = (f"; cost {ratio:.1f}x the fit at the chosen ε, {ratio_default:.1f}x the fit at "
                 f"ε=1e-4 (**{met}**)" if name.startswith("variable") else "")
-        lines.append(f"- {name}, {sm}: gap {gap:+.4f} (**{'met' if gap <= 0.002 else 'not met'}**){cost}")
+        why = "; why: below" if gap > 0.002 and name.startswith("text") else ""
+        lines.append(f"- {name}, {sm}: gap {gap:+.4f} (**{'met' if gap <= 0.002 else 'not met'}**){cost}{why}")
     lines += ["", "Why Witten-Bell's choice misses on the text (measured): the licences repeat one "
               "another's passages, so a contiguous fold of the training text is much more often already "
               "seen in the other folds than the held-out GFDL half is in the training text. Shares of "
@@ -339,8 +386,45 @@ def main():
         in_folds, in_train = fold_overlap(train_b, test_b, n)
         lines.append(f"| {n} | {in_folds:.3f} | {in_train:.3f} |")
     lines += ["", "Cross-validation therefore rewards memorising (a small ε) more than the test does; "
-              "Kneser-Ney's discounting is less hurt by it. Folds that keep near-duplicates together "
-              "would need document boundaries, which one byte sequence does not have."]
+              "Kneser-Ney's discounting is less hurt by it."]
+
+    # ---- nested evaluation: each licence held out once ----------------------
+    starts = licence_starts(text)
+    names = ["GPL-3", "LGPL-3", "GPL-2", "LGPL-2.1", "GPL-1", "GFDL-1.3"]
+    if len(starts) != len(names) or starts[0] != 0:
+        raise RuntimeError(f"expected {len(names)} licences starting at byte 0, found starts {starts}")
+    nested = leave_one_licence_out(codes, starts, K, (12, 20))
+    docs = [text[a:b] for a, b in zip(starts, starts[1:] + [len(text)])]
+    seen = [seen_share([d for i, d in enumerate(docs) if i != h], docs[h], 12) for h in range(len(docs))]
+    lines += ["", "Is it the split? Each licence held out in turn (nested evaluation: `epsilon=\"auto\"` "
+              "on the other five, one sequence each, so the inner folds are whole licences; the "
+              "held-out licence judges, against the best single fit of the grid on the same split):", "",
+              "| held-out licence | its 12-grams seen in the others | N | Witten-Bell: chosen ε | best ε "
+              "| gap | Kneser-Ney: chosen ε | best ε | gap |", "|---|---|---|---|---|---|---|---|---|"]
+    by = {(h, N, sm): (eps, loss, best, best_loss) for h, N, sm, eps, loss, best, best_loss in nested}
+    for h, name in enumerate(names):
+        for N in (12, 20):
+            cells = []
+            for sm in SMOOTHINGS:
+                eps, loss, best, best_loss = by[h, N, sm]
+                cells += [f"{eps:g}", f"{best:g}", f"{loss - best_loss:+.4f}"]
+            lines.append(f"| {name} | {seen[h]:.2f} | {N} | " + " | ".join(cells) + " |")
+    lines.append("")
+    for sm in SMOOTHINGS:
+        gaps = np.array([loss - best_loss for _, _, s, _, loss, _, best_loss in nested if s == sm])
+        bests = sorted({best for _, _, s, _, _, best, _ in nested if s == sm})
+        lines.append(f"- {sm}: within 0.002 in {int((gaps <= 0.002).sum())} of {gaps.size} splits; "
+                     f"mean gap {gaps.mean():+.4f}, largest {gaps.max():+.4f}; the best grid ε ranges "
+                     f"over {', '.join(f'{b:g}' for b in bests)}")
+    wb = [(seen[h], np.log10(best)) for h, _, sm, _, _, best, _ in nested if sm == SMOOTHINGS[0]]
+    rho = spearmanr(*zip(*wb)).statistic
+    kn_gaps = [loss - best_loss for _, _, sm, _, loss, _, best_loss in nested if sm == SMOOTHINGS[1]]
+    lines += ["", "Witten-Bell's best ε follows how much of the held-out licence repeats the others "
+              f"(Spearman ρ = {rho:+.2f} between the share of its 12-grams seen in the others and log ε "
+              "of the best grid value, over the 12 splits): small where the licence is mostly a copy, "
+              "large where it is new. Training data alone cannot reveal which a new text will be, so "
+              "no single ε chosen from them is near the best on every licence. Kneser-Ney's best ε "
+              f"hardly moves, and its choice is within {max(kn_gaps):.4f} bits/byte of it on every split."]
     _io.write_text(args.out, "\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -356,7 +356,11 @@ class VLMM:
         The predictive distribution of :meth:`predict_proba` and
         :meth:`log_loss` (module docstring). It does not change the PST,
         the automaton or generation, only prediction and, with
-        ``epsilon="auto"``, the choice of ε.
+        ``epsilon="auto"``, the choice of ε. On data with long exact
+        repeats (text) prefer ``"kneser-ney"`` with ``epsilon="auto"``:
+        Witten-Bell's best ε there depends on how much of the new data
+        repeats the training data, which cross-validation cannot see
+        (``bench/results.md``, leave-one-licence-out table).
     cv : int
         Number of cross-validation folds when ε is chosen (at least 2).
 
