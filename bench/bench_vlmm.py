@@ -166,7 +166,9 @@ def leave_one_licence_out(codes, starts, n_symbols, memories, cv=5):
     on the other licences (one sequence each, so the inner folds are whole
     licences) and scored on the held-out one, against the best single fit of
     the grid on the same split. Returns rows of (licence index, N, smoothing,
-    chosen ε, its held-out loss, best grid ε, its held-out loss).
+    chosen ε, its held-out loss, best grid ε, its held-out loss, the held-out
+    loss at every ε of the grid as a dict). Ties go to the larger ε, as
+    ``epsilon="auto"``'s own.
     """
     from vlmm import VLMM
     docs = np.split(codes, starts[1:])
@@ -178,8 +180,12 @@ def leave_one_licence_out(codes, starts, n_symbols, memories, cv=5):
                 auto = VLMM(max_memory=N, epsilon="auto", smoothing=sm, cv=cv).fit(train, n_symbols=n_symbols)
                 grid = {e: VLMM(max_memory=N, epsilon=e, smoothing=sm).fit(train, n_symbols=n_symbols)
                         .log_loss(held_out) for e in EPSILONS}
-                best = min(grid, key=grid.get)
-                rows.append((h, N, sm, auto.epsilon_, auto.log_loss(held_out), best, grid[best]))
+                best = min(grid, key=lambda e: (grid[e], -e))
+                loss = auto.log_loss(held_out)
+                if abs(loss - grid[auto.epsilon_]) > 1e-9:  # auto = a fit at the chosen ε, exactly
+                    raise RuntimeError(f"epsilon='auto' scored {loss}, a fit at {auto.epsilon_} "
+                                       f"{grid[auto.epsilon_]}")
+                rows.append((h, N, sm, auto.epsilon_, loss, best, grid[best], grid))
     return rows
 
 
@@ -401,30 +407,46 @@ def main():
               "held-out licence judges, against the best single fit of the grid on the same split):", "",
               "| held-out licence | its 12-grams seen in the others | N | Witten-Bell: chosen ε | best ε "
               "| gap | Kneser-Ney: chosen ε | best ε | gap |", "|---|---|---|---|---|---|---|---|---|"]
-    by = {(h, N, sm): (eps, loss, best, best_loss) for h, N, sm, eps, loss, best, best_loss in nested}
+    by = {tuple(row[:3]): row[3:] for row in nested}
     for h, name in enumerate(names):
         for N in (12, 20):
             cells = []
             for sm in SMOOTHINGS:
-                eps, loss, best, best_loss = by[h, N, sm]
+                eps, loss, best, best_loss, _ = by[h, N, sm]
                 cells += [f"{eps:g}", f"{best:g}", f"{loss - best_loss:+.4f}"]
             lines.append(f"| {name} | {seen[h]:.2f} | {N} | " + " | ".join(cells) + " |")
     lines.append("")
+    regret = {}
     for sm in SMOOTHINGS:
-        gaps = np.array([loss - best_loss for _, _, s, _, loss, _, best_loss in nested if s == sm])
-        bests = sorted({best for _, _, s, _, _, best, _ in nested if s == sm})
-        lines.append(f"- {sm}: within 0.002 in {int((gaps <= 0.002).sum())} of {gaps.size} splits; "
+        rows = [r for r in nested if r[2] == sm]
+        gaps = np.array([loss - best_loss for *_, loss, _, best_loss, _ in rows])
+        bests = sorted({r[5] for r in rows})
+        # The best any one fixed ε could do: its largest regret over the splits, for each ε of the grid.
+        regret[sm] = {e: max(r[7][e] - r[6] for r in rows) for e in EPSILONS}
+        fixed = min(regret[sm], key=regret[sm].get)
+        misses = sorted({names[r[0]] for r in rows if r[4] - r[6] > 0.002})
+        lines.append(f"- {sm}: within 0.002 in {int((gaps <= 0.002).sum())} of {gaps.size} splits"
+                     f"{' (missed with ' + ', '.join(misses) + ' held out)' if misses else ''}; "
                      f"mean gap {gaps.mean():+.4f}, largest {gaps.max():+.4f}; the best grid ε ranges "
-                     f"over {', '.join(f'{b:g}' for b in bests)}")
-    wb = [(seen[h], np.log10(best)) for h, _, sm, _, _, best, _ in nested if sm == SMOOTHINGS[0]]
-    rho = spearmanr(*zip(*wb)).statistic
-    kn_gaps = [loss - best_loss for _, _, sm, _, loss, _, best_loss in nested if sm == SMOOTHINGS[1]]
-    lines += ["", "Witten-Bell's best ε follows how much of the held-out licence repeats the others "
-              f"(Spearman ρ = {rho:+.2f} between the share of its 12-grams seen in the others and log ε "
-              "of the best grid value, over the 12 splits): small where the licence is mostly a copy, "
-              "large where it is new. Training data alone cannot reveal which a new text will be, so "
-              "no single ε chosen from them is near the best on every licence. Kneser-Ney's best ε "
-              f"hardly moves, and its choice is within {max(kn_gaps):.4f} bits/byte of it on every split."]
+                     f"over {', '.join(f'{b:g}' for b in bests)}; the best single fixed ε ({fixed:g}) is up "
+                     f"to {regret[sm][fixed]:+.4f} from the best on some split")
+    wb = {N: [r for r in nested if r[1] == N and r[2] == SMOOTHINGS[0]] for N in (12, 20)}
+    rho_seen = {N: spearmanr([seen[r[0]] for r in rows], np.log10([r[5] for r in rows])).statistic
+                for N, rows in wb.items()}
+    rho_chosen = {N: spearmanr(np.log10([r[3] for r in rows]), np.log10([r[5] for r in rows])).statistic
+                  for N, rows in wb.items()}
+    kn_largest = max(r[4] - r[6] for r in nested if r[2] == SMOOTHINGS[1])
+    lines += ["", "On these six licences Witten-Bell's best ε falls as more of the held-out licence repeats "
+              "the others (Spearman ρ between the share of its 12-grams seen in the others and log ε of "
+              "the best grid value, over the six licences: "
+              + ", ".join(f"{rho_seen[N]:+.2f} at N={N}" for N in wb) + "; descriptive, six points), and "
+              "cross-validation on the other five did not track it (ρ between the chosen and the best log ε: "
+              + ", ".join(f"{rho_chosen[N]:+.2f} at N={N}" for N in wb) + "; negative: the choice moves "
+              "against the best). No fixed ε does well on every split either (the "
+              f"best one is {min(regret[SMOOTHINGS[0]].values()):+.4f} bits/byte off on some split). We found "
+              "no training-only rule that tracks this. Kneser-Ney's best ε hardly moves, so its choice stays "
+              f"close (largest gap {kn_largest:+.4f}); it is also far better on the text outright (the table "
+              "above)."]
     _io.write_text(args.out, "\n".join(lines) + "\n")
     print("\n".join(lines))
 

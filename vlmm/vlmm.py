@@ -357,10 +357,10 @@ class VLMM:
         :meth:`log_loss` (module docstring). It does not change the PST,
         the automaton or generation, only prediction and, with
         ``epsilon="auto"``, the choice of ε. On data with long exact
-        repeats (text) prefer ``"kneser-ney"`` with ``epsilon="auto"``:
-        Witten-Bell's best ε there depends on how much of the new data
-        repeats the training data, which cross-validation cannot see
-        (``bench/results.md``, leave-one-licence-out table).
+        repeats (text) prefer ``"kneser-ney"`` with ``epsilon="auto"``: on
+        the benchmark's text Witten-Bell's best ε depended on how much of the
+        held-out text repeated the training text, which cross-validation did
+        not track (``bench/results.md``, leave-one-licence-out table).
     cv : int
         Number of cross-validation folds when ε is chosen (at least 2).
 
