@@ -118,8 +118,14 @@ def run(library, data, n_symbols, max_memory, epsilon=None, repeat=1, score=Fals
         if proc.returncode:
             raise RuntimeError(f"{library} worker failed:\n{proc.stderr}")
         results.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    return merge(results)
+
+
+def merge(results):
+    """Several runs of one fit as one: the first's scores, the median time, the largest memory."""
     out = dict(results[0])
     out["seconds"] = float(np.median([r["seconds"] for r in results]))
+    out["each"] = [r["seconds"] for r in results]
     out["peak_mb"] = max(r["peak_mb"] for r in results)
     out["increment_mb"] = max(r["increment_mb"] for r in results)
     return out
@@ -208,6 +214,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worker")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=5,
+                        help="interleaved rounds of the epsilon='auto' timings")
     parser.add_argument("--out", default=str(HERE / "results.md"))
     args = parser.parse_args()
     if args.worker:
@@ -350,8 +358,9 @@ def main():
               "source and 5 contiguous blocks of the one text, then a fit on all the training data at "
               "the chosen ε. Held-out = the same held-out data as above; best grid value = the best "
               "held-out loss of single fits over the same grid (the sweeps above). Times: median of "
-              f"{args.repeat} fits in fresh processes, auto against single fits of the same smoothing "
-              "in this run.", "",
+              f"{args.rounds} rounds, each fitting auto, then at the chosen ε, then at ε=1e-4 (the same "
+              "smoothing), each in a fresh process: interleaved, so that a burst of load on the shared "
+              "machine slows the three fits of its round alike rather than one of them.", "",
               "| data | smoothing | N | chosen ε | CV bits/symbol | held-out | best grid ε "
               "| its held-out | gap | auto (s) | fit at chosen ε (s) | ratio | fit at ε=1e-4 (s) | ratio "
               "| peak MB auto / fit |",
@@ -359,11 +368,15 @@ def main():
     verdicts = []
     for name, data, n_sym, N, grid_losses in auto_cases:
         for sm in SMOOTHINGS:
-            auto = run("vlmm", data, n_sym, N, epsilon="auto", repeat=args.repeat, score=True,
-                       smoothing=sm)
-            at_chosen = run("vlmm", data, n_sym, N, epsilon=auto["epsilon"], repeat=args.repeat,
-                            smoothing=sm)
-            default = run("vlmm", data, n_sym, N, epsilon=1e-4, repeat=args.repeat, smoothing=sm)
+            rounds = []
+            for r in range(args.rounds):
+                a = run("vlmm", data, n_sym, N, epsilon="auto", score=r == 0, smoothing=sm)
+                chosen = rounds[0][0]["epsilon"] if rounds else a["epsilon"]
+                rounds.append((a, run("vlmm", data, n_sym, N, epsilon=chosen, smoothing=sm),
+                               run("vlmm", data, n_sym, N, epsilon=1e-4, smoothing=sm)))
+            auto, at_chosen, default = (merge(list(fits)) for fits in zip(*rounds))
+            spread = [a["seconds"] / max(c["seconds"], d["seconds"]) for a, c, d in rounds] + \
+                [a["seconds"] / min(c["seconds"], d["seconds"]) for a, c, d in rounds]
             best_eps = min(grid_losses, key=lambda e: grid_losses[e][sm])
             gap = auto["log_loss"] - grid_losses[best_eps][sm]
             ratio = auto["seconds"] / at_chosen["seconds"]
@@ -374,13 +387,14 @@ def main():
                          f"{default['seconds']:.2f} | {ratio_default:.1f} | "
                          f"{auto['peak_mb']:.0f} / {at_chosen['peak_mb']:.0f} |")
             print(lines[-1], flush=True)
-            verdicts.append((name, sm, gap, ratio, ratio_default))
+            verdicts.append((name, sm, gap, ratio, ratio_default, min(spread), max(spread)))
     lines += ["", "Claims (issue 13): the choice within 0.002 bits/symbol of the best grid value; "
-              "auto at most 5x a single fit on the source."]
-    for name, sm, gap, ratio, ratio_default in verdicts:
+              "auto at most 5x a single fit on the source (judged on the medians; the range is of "
+              "single rounds, against either fit)."]
+    for name, sm, gap, ratio, ratio_default, low, high in verdicts:
         met = "met" if max(ratio, ratio_default) <= 5 else "not met"
         cost = (f"; cost {ratio:.1f}x the fit at the chosen ε, {ratio_default:.1f}x the fit at "
-                f"ε=1e-4 (**{met}**)" if name.startswith("variable") else "")
+                f"ε=1e-4 (**{met}**; single rounds {low:.1f}x-{high:.1f}x)" if name.startswith("variable") else "")
         why = "; why: below" if gap > 0.002 and name.startswith("text") else ""
         lines.append(f"- {name}, {sm}: gap {gap:+.4f} (**{'met' if gap <= 0.002 else 'not met'}**){cost}{why}")
     lines += ["", "Why Witten-Bell's choice misses on the text (measured): the licences repeat one "
