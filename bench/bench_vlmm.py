@@ -139,16 +139,10 @@ def fold_overlap(train, test, n, cv=5):
     scores text the model has in effect already seen (near-duplicate
     passages in different folds), and so favours a small ε.
     """
-    def grams(b):
-        return [b[i:i + n] for i in range(len(b) - n + 1)]
     cuts = [len(train) * f // cv for f in range(cv + 1)]
     folds = [train[cuts[f]:cuts[f + 1]] for f in range(cv)]
-    in_folds = []
-    for f in range(cv):
-        others = set().union(*(grams(folds[h]) for h in range(cv) if h != f))
-        in_folds.append(np.mean([g in others for g in grams(folds[f])]))
-    seen = set(grams(train))
-    return float(np.mean(in_folds)), float(np.mean([g in seen for g in grams(test)]))
+    in_folds = [seen_share(folds[:f] + folds[f + 1:], folds[f], n) for f in range(cv)]
+    return float(np.mean(in_folds)), seen_share([train], test, n)
 
 
 def licence_starts(text):
@@ -163,6 +157,14 @@ def licence_starts(text):
     return [int(offsets[i]) for i in range(len(lines) - 1)
             if re.fullmatch(rb"\s+GNU [A-Za-z ]+LICEN[SC]E\s*", lines[i].upper())
             and re.match(rb"\s+VERSION ", lines[i + 1].upper())]
+
+
+def grid_losses(train, held_out, n_symbols, max_memory, smoothing):
+    """Held-out loss of a single fit at every ε of the grid, and the best ε (ties to the larger, as "auto")."""
+    from vlmm import VLMM
+    grid = {e: VLMM(max_memory=max_memory, epsilon=e, smoothing=smoothing).fit(train, n_symbols=n_symbols)
+            .log_loss(held_out) for e in EPSILONS}
+    return grid, min(grid, key=lambda e: (grid[e], -e))
 
 
 def leave_one_licence_out(codes, starts, n_symbols, memories, cv=5):
@@ -184,9 +186,7 @@ def leave_one_licence_out(codes, starts, n_symbols, memories, cv=5):
         for N in memories:
             for sm in SMOOTHINGS:
                 auto = VLMM(max_memory=N, epsilon="auto", smoothing=sm, cv=cv).fit(train, n_symbols=n_symbols)
-                grid = {e: VLMM(max_memory=N, epsilon=e, smoothing=sm).fit(train, n_symbols=n_symbols)
-                        .log_loss(held_out) for e in EPSILONS}
-                best = min(grid, key=lambda e: (grid[e], -e))
+                grid, best = grid_losses(train, held_out, n_symbols, N, sm)
                 loss = auto.log_loss(held_out)
                 if abs(loss - grid[auto.epsilon_]) > 1e-9:  # auto = a fit at the chosen ε, exactly
                     raise RuntimeError(f"epsilon='auto' scored {loss}, a fit at {auto.epsilon_} "

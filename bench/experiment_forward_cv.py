@@ -28,7 +28,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
-from bench_vlmm import SMOOTHINGS, TEXT, licence_starts  # noqa: E402
+from bench_vlmm import SMOOTHINGS, TEXT, grid_losses, licence_starts  # noqa: E402
 
 from vlmm import VLMM, _io  # noqa: E402
 from vlmm.selection import EPSILONS, fold_ranges  # noqa: E402
@@ -63,9 +63,7 @@ def forward_choice(seqs, n_symbols, max_memory, smoothing, cv=5):
 
 def judged(train, held_out, n_symbols, max_memory, smoothing):
     """(forward-chaining ε, its held-out loss, best grid ε, its held-out loss) on one split."""
-    grid = {e: VLMM(max_memory=max_memory, epsilon=e, smoothing=smoothing).fit(train, n_symbols=n_symbols)
-            .log_loss(held_out) for e in EPSILONS}
-    best = min(grid, key=lambda e: (grid[e], -e))
+    grid, best = grid_losses(train, held_out, n_symbols, max_memory, smoothing)
     eps = forward_choice(train, n_symbols, max_memory, smoothing)
     return eps, grid[eps], best, grid[best]
 
