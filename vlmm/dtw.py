@@ -13,6 +13,7 @@ once.
 """
 import numpy as np
 
+from . import _ties
 from ._checks import check_array
 
 
@@ -180,5 +181,5 @@ class OpenEndDTW:
         if self.column is None:
             raise ValueError("no observation has been pushed")
         masked = np.where(self._valid, self.column, np.inf)
-        xi = np.argmin(masked, axis=1)
+        xi = _ties.argmin(masked, axis=1)  # equal costs (within rounding): the earliest position
         return masked[np.arange(xi.size), xi], xi

@@ -8,7 +8,9 @@ follow the real routine's order (the claim of the paper's Figure 9).
 """
 import numpy as np
 
+from . import _ties
 from .data.routine import label_runs
+from .prototypes import nearest
 
 
 def nearest_labels(C, sequences):
@@ -29,13 +31,7 @@ def nearest_labels(C, sequences):
     """
     ref = np.vstack([s.C for s in sequences])
     labels = np.concatenate([s.labels for s in sequences])
-    C = np.asarray(C, float)
-    # In 39-64 dimensions a brute-force search beats a KD-tree: |x - y|² = |x|² - 2 x·y + |y|²,
-    # one matrix product per chunk (|x|² is the same for every y, so it is left out).
-    half_norms = 0.5 * np.einsum("ij,ij->i", ref, ref)
-    nearest = np.concatenate([np.argmin(half_norms - C[i:i + 1024] @ ref.T, axis=1)
-                              for i in range(0, len(C), 1024)])
-    return labels[nearest]
+    return labels[nearest(np.asarray(C, float), ref)]
 
 
 def template_labels(model, sequences):
@@ -416,7 +412,7 @@ def structured_diagnosis(model, sequences):
         truth = true_next_keys(model, C)[b.frame]
         ok = (b.key >= 0) & (truth >= 0) & (b.posterior.sum(axis=1) > 0)
         zero += int(np.sum(model.key_probs(b.state[ok])[np.arange(ok.sum()), truth[ok]] == 0))
-        best = b.to_key[ok, np.argmax(b.posterior[ok], axis=1)]
+        best = b.to_key[ok, _ties.argmax(b.posterior[ok], axis=1)]
         right += int(np.sum(best == truth[ok]))
         judged += int(ok.sum())
         fallback += int(b.fallback[ok].sum())

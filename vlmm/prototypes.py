@@ -14,6 +14,7 @@ distortion than the hand-written k-means it replaced, in half the time.
 import numpy as np
 
 from ._checks import NotFittedError, check_array, check_float, check_int, check_rng, check_window
+from ._ties import TIE
 from .configuration import augment, split
 
 FORMAT = "vlmm-prototypes"
@@ -95,7 +96,6 @@ class Prototypes:
 
     def _index(self):
         self._half_norms = 0.5 * np.einsum("ij,ij->i", self.vectors, self.vectors)
-        self._scale = float(np.max(self._half_norms)) if self.vectors.size else 1.0
 
     @classmethod
     def from_vectors(cls, vectors, lam, window=None):
@@ -145,20 +145,7 @@ class Prototypes:
         """
         self._check_fitted()
         F = check_array(F, "F", ndim=2, shape=(None, self.vectors.shape[1]))
-        # In 60-130 dimensions a brute-force search beats a KD-tree: |f - p|² = |f|² - 2 f·p + |p|², one
-        # matrix product per chunk (|f|² is the same for every p). Near-ties (within rounding) are checked
-        # exactly, so the result is the nearest prototype as a direct distance computation finds it.
-        out = np.empty(F.shape[0], dtype=np.int64)
-        for lo in range(0, F.shape[0], 4096):
-            part = F[lo:lo + 4096]
-            score = self._half_norms - part @ self.vectors.T
-            best = np.argmin(score, axis=1)
-            second = np.partition(score, 1, axis=1)[:, 1] if score.shape[1] > 1 else np.full(part.shape[0], np.inf)
-            close = np.flatnonzero(second - score[np.arange(best.size), best] < 1e-9 * (1 + self._scale))
-            for i in close:
-                best[i] = np.argmin(np.sum((self.vectors - part[i]) ** 2, axis=1))
-            out[lo:lo + 4096] = best
-        return out
+        return nearest(F, self.vectors, self._half_norms)
 
     def _split(self):
         self._check_fitted()
@@ -187,6 +174,57 @@ class Prototypes:
         """d, the configuration dimension."""
         self._check_fitted()
         return self.vectors.shape[1] // 2
+
+
+def nearest(X, Y, half_norms=None):
+    """Index of the nearest row of Y (Euclidean) for every row of X, ties to the lowest index.
+
+    In 60-130 dimensions a brute-force search beats a KD-tree: |x - y|² =
+    |x|² - 2 x·y + |y|², one matrix product per chunk (|x|² is the same for
+    every y). The last bits of that product depend on the BLAS kernel the CPU
+    gets, so a choice between two rows at (nearly) the same distance, such as
+    the mean of two prototypes re-quantised, would hang on them. Rows whose
+    best two candidates are within :data:`vlmm._ties.TIE` (relative to the
+    squared norms) are therefore decided again from the distances computed
+    directly (elementwise, the same bits on every machine), and candidates
+    that close to the nearest count as a tie, which goes to the lowest
+    index, as :func:`numpy.argmin`'s do.
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, D)
+    Y : ndarray, shape (m, D)
+    half_norms : ndarray, shape (m,), optional
+        ½|y|² of each row of Y, if already known.
+
+    Returns
+    -------
+    ndarray of int, shape (n,)
+
+    Examples
+    --------
+    >>> Y = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
+    >>> nearest(np.array([[0.4, 0.0], [0.5, 0.0], [2.0, 0.0]]), Y).tolist()   # 0.5 and 2.0 are ties
+    [0, 0, 1]
+    """
+    X, Y = np.asarray(X, float), np.asarray(Y, float)
+    if half_norms is None:
+        half_norms = 0.5 * np.einsum("ij,ij->i", Y, Y)
+    out = np.empty(X.shape[0], dtype=np.int64)
+    for lo in range(0, X.shape[0], 4096):
+        part = X[lo:lo + 4096]
+        score = half_norms - part @ Y.T                                   # ½|x - y|² - ½|x|²
+        best = np.argmin(score, axis=1)
+        out[lo:lo + 4096] = best
+        if Y.shape[0] < 2:
+            continue
+        tol = TIE * (1.0 + 0.5 * np.einsum("ij,ij->i", part, part) + half_norms.max())
+        second = np.partition(score, 1, axis=1)[:, 1]
+        close = np.flatnonzero(second - score[np.arange(best.size), best] < 4 * tol)
+        for i in close:
+            direct = 0.5 * np.sum((Y - part[i]) ** 2, axis=1)
+            out[lo + i] = np.flatnonzero(direct <= direct.min() + tol[i])[0]
+    return out
 
 
 def collapse_repeats(idx):

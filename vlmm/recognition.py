@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _ties
 from ._checks import NotFittedError, check_array, check_float, check_int, check_symbols
 from .behaviour import PrototypeVLMM
 from .data.datasets import Sequence
@@ -489,7 +490,7 @@ def structured_online(model, template_labels, C):
             table[g, c] = template_labels[ij][t]
     out = np.full(model.check_sequence(C).shape[0], "", dtype=object)
     decided = (b.key >= 0) & (b.posterior.sum(axis=1) > 0)
-    out[b.frame[decided]] = table[b.key[decided], np.argmax(b.posterior[decided], axis=1)]
+    out[b.frame[decided]] = table[b.key[decided], _ties.argmax(b.posterior[decided], axis=1)]
     return out.astype(str)
 
 

@@ -34,6 +34,7 @@ import numpy as np
 from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial.distance import cdist, squareform
 
+from . import _ties
 from ._checks import check_float, check_index_array, check_int
 from .behaviour import BehaviourModel
 from .dtw import OpenEndDTW, pairwise
@@ -847,7 +848,7 @@ class StructuredModel(BehaviourModel):
         known = np.flatnonzero(cand_rows[:, 0] >= 0)
         if known.size:
             if mode == "ml" or self.current_template == "max":
-                pick = np.repeat(np.argmax(post[known], axis=1), n_samples)
+                pick = np.repeat(_ties.argmax(post[known], axis=1), n_samples)
             else:
                 cum = np.cumsum(post[known], axis=1)
                 u = rng.random((known.size, n_samples)) * cum[:, -1:]
