@@ -203,12 +203,18 @@ def join_rows(a, a_length, b, b_length):
     return out, total
 
 
-# Floating-point freedoms for the kernel: reassociation lets the sum over d be
-# vectorised; NaN and infinity keep their meaning (no "nnan"/"ninf").
-_FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
+# Partial sums of the squared error over d: the sum is taken in this many
+# interleaved lanes, then the lanes in a fixed order. Written out, not left to
+# the compiler: with ``fastmath`` LLVM would choose the order itself, by the
+# vector width of the CPU it compiles for, and the errors' last bits would
+# change from one machine to the next (``make portability``). Without it every
+# operation is one IEEE operation in a fixed order (no reassociation, no fused
+# multiply-add), so every machine computes the same bits, and the lanes are
+# independent, so they still vectorise.
+_LANES = 8
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH)
+@numba.njit(cache=True)
 def _hermite_kernel(C, Cdot, frame, tokens, times, Cp, Vp, horizon, beyond_data, errors, predicted):
     """Evaluate every chain's cubic Hermite curve at T = 1 .. horizon, fused with its error.
 
@@ -228,13 +234,15 @@ def _hermite_kernel(C, Cdot, frame, tokens, times, Cp, Vp, horizon, beyond_data,
     sequence no ground truth). One pass per chain, all in registers: the
     numpy equivalent was memory-bound and 7 times slower (``make bench``).
     """
-    n, d = C.shape
+    n, dp = C.shape
+    d = predicted.shape[2] if predicted.shape[0] > 0 else dp
     n_chains, S = tokens.shape
     want_errors = errors.shape[0] > 0
-    a0 = np.empty(d, np.float32)
-    a1 = np.empty(d, np.float32)
-    a2 = np.empty(d, np.float32)
-    a3 = np.empty(d, np.float32)
+    a0 = np.zeros(dp, np.float32)
+    a1 = np.zeros(dp, np.float32)
+    a2 = np.zeros(dp, np.float32)
+    a3 = np.zeros(dp, np.float32)
+    sq = np.zeros(dp, np.float32)
     for c in range(n_chains):
         f = frame[c]
         seg = -1
@@ -269,10 +277,22 @@ def _hermite_kernel(C, Cdot, frame, tokens, times, Cp, Vp, horizon, beyond_data,
                     a3[k] = 2 * (c0 - c1) + dl * (v0 + v1)
             u = np.float32(min((T - t0) / delta, 1.0))
             if want_errors:
-                acc = np.float32(0.0)
-                for k in range(d):
-                    e = a0[k] + u * (a1[k] + u * (a2[k] + u * a3[k])) - C[f + T, k]
-                    acc += e * e
+                # C, Cp and Vp are padded with zeros to a multiple of the lanes (_kernel_inputs).
+                x = C[f + T]
+                for k in range(dp):
+                    e = a0[k] + u * (a1[k] + u * (a2[k] + u * a3[k])) - x[k]
+                    sq[k] = e * e
+                s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = np.float32(0.0)
+                for k in range(0, dp, _LANES):
+                    s0 += sq[k]
+                    s1 += sq[k + 1]
+                    s2 += sq[k + 2]
+                    s3 += sq[k + 3]
+                    s4 += sq[k + 4]
+                    s5 += sq[k + 5]
+                    s6 += sq[k + 6]
+                    s7 += sq[k + 7]
+                acc = ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7))
                 errors[c, T - 1] = np.sqrt(acc)
             else:
                 for k in range(d):
@@ -280,10 +300,12 @@ def _hermite_kernel(C, Cdot, frame, tokens, times, Cp, Vp, horizon, beyond_data,
 
 
 def _kernel_inputs(C, cont, Cp, Vp):
-    f32 = np.float32
-    return (np.ascontiguousarray(C, f32), np.ascontiguousarray(cont.Cdot, f32), cont.frame.astype(np.int64),
-            np.ascontiguousarray(cont.tokens, np.int64), np.ascontiguousarray(cont.times, np.float64),
-            np.ascontiguousarray(Cp, f32), np.ascontiguousarray(Vp, f32))
+    def padded(X):  # float32, zeros to a multiple of _LANES columns: they add exactly 0 to every sum
+        out = np.zeros((X.shape[0], -(-X.shape[1] // _LANES) * _LANES), np.float32)
+        out[:, :X.shape[1]] = X
+        return out
+    return (padded(C), padded(cont.Cdot), cont.frame.astype(np.int64), np.ascontiguousarray(cont.tokens, np.int64),
+            np.ascontiguousarray(cont.times, np.float64), padded(Cp), padded(Vp))
 
 
 def chain_errors(C, cont, Cp, Vp, horizon):
