@@ -67,6 +67,7 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
         return protos.fit([protos.augment(seq.C) for seq in dataset.train])
     import hashlib
     import json
+    import platform
 
     import numpy
     import scipy
@@ -76,8 +77,11 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
     h = hashlib.sha256()
     for seq in dataset.train:
         h.update(np.ascontiguousarray(seq.C, dtype=float).tobytes())
+    # The kernels' settings too (tools/portability.py imitates other machines with them): the result does
+    # not depend on them (``make portability``), but the cache promises only what was computed.
+    kernels = [os.environ.get(k, "") for k in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME")]
     h.update(repr((protos.n_prototypes, protos.lam, protos.window, s.seed if seed is None else seed, n_init,
-                   numpy.__version__, scipy.__version__, sklearn.__version__)).encode())
+                   numpy.__version__, scipy.__version__, sklearn.__version__, platform.machine(), kernels)).encode())
     for module in (prototypes, configuration):
         h.update(Path(module.__file__).read_bytes())
     path = paths.CACHE / "prototypes" / f"{h.hexdigest()[:32]}.json"

@@ -410,7 +410,7 @@ def crossover(table):
     better = wide["bridge"] < wide[list(INTERPOLATIONS)].min(axis=1)
     out = {}
     for d, b in better.groupby(level="dataset", sort=False):
-        b = b.droplevel("dataset").sort_index()
+        b = b.droplevel("dataset").sort_index(kind="stable")
         tail = np.logical_and.accumulate(b.to_numpy()[::-1])[::-1]   # below at this gap and every longer one
         out[d] = float(b.index[np.argmax(tail)]) if tail.any() else np.nan
     return pd.Series(out, name="crossover_s").rename_axis("dataset")

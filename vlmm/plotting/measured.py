@@ -83,7 +83,7 @@ def gap_errors(ax, table, methods, title=None):
     """
     gaps = np.sort(table["gap_s"].unique())
     for k, method in enumerate(methods):
-        r = table[table["method"] == method].sort_values("gap_s")
+        r = table[table["method"] == method].sort_values("gap_s", kind="stable")
         x = r["gap_s"].to_numpy() * (1 + 0.04 * (k - (len(methods) - 1) / 2))  # staggered so bars do not overlap
         ax.errorbar(x, r["mean"], yerr=r["mad"], marker="o", ms=3, lw=1.2, capsize=2, elinewidth=0.8,
                     label=method)
