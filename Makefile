@@ -22,6 +22,15 @@ export TQDM_DISABLE := 1
 # are comparable and BLAS reductions are done the same way every run.
 export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
+# The same numbers on every machine (tools/portability.py, `make portability`). The computations do not
+# hang on the BLAS kernel, the numba target, OpenCV's or libm's SIMD paths, or numpy's AVX2 paths: each
+# was measured (bench/portability.md). numpy's AVX-512 paths (SVML's exp, log, sin, ...) cannot be
+# measured on a machine without AVX-512, so they are switched off: a CPU with AVX-512 then runs the same
+# code as one with AVX2. Set here, so every run through make has it (`make lab` too); elsewhere it is
+# a no-op.
+ifeq ($(shell uname -m),x86_64)
+export NPY_DISABLE_CPU_FEATURES ?= X86_V4 AVX512_ICL AVX512_SPR
+endif
 
 LIB := $(wildcard vlmm/*.py vlmm/*/*.py)
 SYNTH := $(wildcard vlmm/data/*.py)
@@ -40,7 +49,8 @@ execute = $(BIN)/python tools/execute.py $(1)
 NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env \
 	--nbval-sanitize-with notebooks/sanitize.cfg
 
-.PHONY: all figures solutions data test unit nbval bench readme lab scrub clean venv
+.PHONY: all figures solutions data test unit nbval bench readme lab scrub clean venv portability \
+	portability-report fragility
 all: figures
 
 venv: $(STAMP)
@@ -128,7 +138,8 @@ $(eval $(call notebook_rule,notebooks/11-tracking-help.ipynb,$(FIG11),))
 FIG07 := figures/table_paper_vs_replication.csv figures/table_paper_vs_replication.md figures/regularity.png
 $(eval $(call notebook_rule,notebooks/07-paper-vs-replication.ipynb,$(FIG07),\
 	figures/fig03_states.csv figures/fig05_structure.csv figures/fig08_states.csv \
-	figures/fig10_diagnosis.csv $(CLAIMS) $(FIG09) $(FIG10) $(FIG11)))
+	figures/fig10_diagnosis.csv $(CLAIMS) figures/fragility.csv figures/fragility_causes.csv \
+	$(FIG09) $(FIG10) $(FIG11)))
 
 # Worked solutions write no figures: a stamp per notebook records its run.
 SOLUTION_STAMPS := $(patsubst notebooks/solutions/%.ipynb,$(EXECUTED)/solutions/%.done,$(SOLUTIONS))
@@ -143,7 +154,13 @@ solutions: $(SOLUTION_STAMPS)
 # Longest first, so that two jobs at a time keep both cores busy to the end.
 FIGURES := $(CLAIMS) $(FIG06) $(FIG05) $(FIG08) $(FIG09) $(FIG10) $(FIG03) $(FIG11) $(FIG02) $(FIG04) \
 	$(FIG01) $(FIG00) $(FIG07)
-figures: $(FIGURES) $(SOLUTION_STAMPS)
+# The README's generated blocks (tools/readme.py) are made from the table and the benchmark files, so
+# `make figures` leaves them in sync with what it wrote, and `make test` after it passes.
+READMES := README.md notebooks/README.md
+$(READMES) &: $(FIG07) $(wildcard bench/*.md) tools/readme.py | $(STAMP)
+	$(BIN)/python tools/readme.py
+	touch $(READMES)
+figures: $(FIGURES) $(SOLUTION_STAMPS) $(READMES)
 
 # ---- tests --------------------------------------------------------------------
 # Unit, property and doctest tests, then strict nbval over every notebook and
@@ -165,6 +182,22 @@ unit: $(STAMP)
 nbval: $(STAMP) $(REAL)
 	mkdir -p $(REGEN)
 	VLMM_FIGURES=$(REGEN) $(NBVAL) $(PARALLEL) $(NOTEBOOKS) $(SOLUTIONS)
+
+# Imitate another machine (another OpenBLAS kernel, numba's generic target, numpy's, OpenCV's and libm's
+# baseline paths): replicate 0 of both data sets, every notebook's shown numbers and every regenerated
+# figure must be the committed ones. CI runs it after `make test`. `make portability-report` rebuilds
+# everything under each imitation in turn and writes what moved to bench/portability.md (about 20 min).
+portability: $(STAMP) $(REAL)
+	$(BIN)/python tools/portability.py check
+
+portability-report: $(STAMP) $(REAL)
+	$(BIN)/python tools/portability.py measure
+
+# How far each claim moves under rounding-level changes (another machine's kernels, the data one ulp up, and
+# the pipeline before it was made portable), beside the spread over replicates: figures/fragility.csv,
+# which notebook 07 shows (a few minutes; a test says when it is stale).
+fragility: $(STAMP) $(REAL)
+	$(BIN)/python tools/portability.py fragility
 
 # One job at a time: the benchmarks time things, and two at once would share the cores.
 bench: $(STAMP)

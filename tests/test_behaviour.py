@@ -28,6 +28,30 @@ def test_savitzky_golay_derivative_is_exact_for_quadratics():
     np.testing.assert_allclose(derivative(C, window=7), 0.01 - 0.0008 * t, atol=1e-12)
 
 
+def test_savitzky_golay_coefficients_are_exact():
+    from fractions import Fraction
+
+    from scipy.signal import savgol_coeffs
+
+    from vlmm.configuration import savgol_matrix
+    for window in (3, 5, 7, 13, 31):
+        M = savgol_matrix(window)
+        for pos in range(window):
+            np.testing.assert_allclose(M[pos], savgol_coeffs(window, 2, deriv=1, pos=pos, use="dot"), atol=1e-13)
+    # The centred filter is k / Σk², each weight the float nearest the exact fraction.
+    h = 6
+    assert savgol_matrix(2 * h + 1)[h].tolist() == [float(Fraction(k, 2 * sum(j * j for j in range(1, h + 1))))
+                                                    for k in range(-h, h + 1)]
+
+
+def test_derivative_is_scipys_savitzky_golay_filter(rng):
+    from scipy.signal import savgol_filter
+    C = np.cumsum(rng.normal(size=(80, 5)), axis=0)
+    for window in (5, 13):
+        np.testing.assert_allclose(derivative(C, window), savgol_filter(C, window, 2, deriv=1, axis=0, mode="interp"),
+                                   atol=1e-12)
+
+
 def test_online_derivative_uses_only_the_past(rng):
     C = np.cumsum(rng.normal(size=(60, 3)), axis=0)
     E = online_derivative(C, 7)
@@ -108,6 +132,32 @@ def test_assign_is_the_nearest_prototype(k, n, seed):
     np.testing.assert_allclose(d[np.arange(n), got], d.min(axis=1), rtol=1e-12, atol=1e-15)
 
 
+def test_ties_go_to_the_lowest_index_whatever_the_last_bit(rng):
+    """The mean of two prototypes is as near one as the other: the choice must not hang on rounding."""
+    from vlmm.prototypes import nearest
+    rows = rng.random((3, 40))
+    rows[2] += 5.0                                                      # far from both
+    mid = 0.5 * (rows[0] + rows[1])
+    for order in ([0, 1, 2], [2, 1, 0], [1, 2, 0]):
+        want = min(i for i, o in enumerate(order) if o != 2)
+        for nudge in (None, np.inf, -np.inf):                          # every value one ulp up or down
+            Y = rows[order] if nudge is None else np.nextafter(rows[order], nudge)
+            assert nearest(mid[None], Y)[0] == want
+    # Not a tie: the nearer one, however close.
+    a, b = rows[0], rows[1]
+    assert nearest((0.5 + 1e-6) * a[None] + (0.5 - 1e-6) * b[None], np.array([b, a]))[0] == 1
+
+
+def test_choices_among_equal_values_do_not_hang_on_rounding(rng):
+    from vlmm import _ties
+    v = np.array([2.0, 1.0, 1.0, 3.0, 1.5])
+    for _ in range(50):                                            # sums in another order: relative 1e-15 noise
+        noisy = v * (1 + 1e-15 * rng.standard_normal(v.size))
+        assert _ties.argmin(noisy) == 1 and _ties.argmax(-noisy) == 1 and _ties.argmax(noisy) == 3
+    assert _ties.argmin([1.0, 1.0 + 1e-6]) == 0 and _ties.argmin([1.0 + 1e-6, 1.0]) == 1   # not ties
+    np.testing.assert_array_equal(_ties.argmin(np.array([[3.0, 1.0], [np.inf, np.inf]]), axis=1), [1, 0])
+
+
 def test_prototypes_to_dict_round_trip(rng):
     p = Prototypes(4, lam=3.0, window=5, rng=rng).fit(rng.normal(size=(60, 6)))
     q = Prototypes.from_dict(p.to_dict())
@@ -181,6 +231,31 @@ def test_compiled_hermite_equals_scipy(rng):
                     assert np.isnan(err[c, T - 1])
             else:
                 assert np.isnan(pred[c, T - 1]).all() and np.isnan(err[c, T - 1])
+
+
+def test_compiled_errors_do_not_depend_on_the_compile_target(tmp_path):
+    """The kernel's sums are in a fixed order, so numba's generic x86-64 target gives the same bits as the host's."""
+    import subprocess
+    import sys
+    code = """
+import sys, numpy as np
+from vlmm.prediction import Continuations, chain_errors
+rng = np.random.default_rng(5)
+C, Cdot, Cp, Vp = rng.random((300, 39)), rng.normal(size=(300, 39)), rng.random((20, 39)), rng.normal(size=(20, 39))
+tokens = rng.integers(0, 20, size=(400, 12))
+times = np.hstack([np.zeros((400, 1)), np.cumsum(rng.uniform(1, 9, size=(400, 12)), axis=1)])
+cont = Continuations(rng.integers(0, 250, 400), Cdot, tokens, times)
+np.save(sys.argv[1], chain_errors(C, cont, Cp, Vp, 60))
+"""
+    runs = []
+    for name, target in (("host", None), ("generic", "generic")):
+        env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path / name)}
+        if target:
+            env["NUMBA_CPU_NAME"] = target
+        subprocess.run([sys.executable, "-c", code, str(tmp_path / f"{name}.npy")], check=True, env=env)
+        runs.append(np.load(tmp_path / f"{name}.npy"))
+    assert np.isfinite(runs[0]).any()
+    assert runs[0].tobytes() == runs[1].tobytes()
 
 
 # ------------------------------------------------------------- equation 9

@@ -1,6 +1,7 @@
 """The claims' rules, their aggregation over replicates, and the replicate study re-run in part."""
 import numpy as np
 import pandas as pd
+import precision
 import pytest
 
 from vlmm import claims
@@ -75,13 +76,33 @@ def test_committed_claims_follow_from_committed_replicates(committed):
 
 
 @pytest.mark.parametrize("name", ["silhouette", "markers"])
-def test_replicate_zero_is_reproduced(name, committed):
-    """Re-run one replicate of the study from scratch: it must give the committed numbers."""
+def test_replicate_zero_is_reproduced(name):
+    """Re-run one replicate of the study from scratch: it must give the committed numbers, as written.
+
+    Each fresh value is written as ``replicates.csv`` writes it (``%.6g``) and compared with the committed
+    line: the same text on x86-64, and at the shown precision elsewhere (``tests/precision.py``).
+    """
     fresh = claims.replicate(name, 0)
-    stored = committed[(committed.dataset == name) & (committed.replicate == 0)].set_index("statistic")["value"]
-    assert set(fresh) == set(stored.index)
+    lines = (COMMITTED_FIGURES / "replicates.csv").read_text().splitlines()
+    stored = {line.split(",")[2]: line for line in lines if line.startswith(f"{name},0,")}
+    assert set(fresh) == set(stored)
     for k, v in fresh.items():
-        assert v == pytest.approx(stored[k], rel=1e-5, nan_ok=True), k
+        assert precision.same(stored[k], f"{name},0,{k},{'' if np.isnan(v) else f'{v:.6g}'}"), k
+
+
+def test_fragility_is_measured_on_the_committed_replicates(committed):
+    """figures/fragility.csv (`make fragility`) sets its changes beside the committed replicates' spread: if the
+    study has changed since, the spread differs and the fragility is stale."""
+    fragility = pd.read_csv(COMMITTED_FIGURES / "fragility.csv").set_index(["dataset", "statistic"])
+    g = committed.groupby(["dataset", "statistic"])["value"]
+    spread = pd.concat([g.std(ddof=1).rename("replicate_sd"), g.min().rename("replicate_min"),
+                        g.max().rename("replicate_max")], axis=1).loc[fragility.index]
+    np.testing.assert_allclose(fragility[spread.columns], spread, rtol=1e-5, atol=1e-12,
+                               err_msg="figures/fragility.csv is stale: run `make fragility`")
+    keys = {(c.dataset, f"{c.claim}/{c.variant}") for c in claims.claims()}
+    assert set(fragility.index) == keys
+    # The study itself no longer moves under another machine's kernels.
+    assert (fragility["kernels_replicates"] == 0).all()
 
 
 def test_calibrated_level_is_the_level_nearest_the_papers_counts(monkeypatch):

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
+import precision
 import pytest
 from matplotlib.testing.compare import compare_images
 
@@ -14,6 +15,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 REGENERATED = os.environ.get("VLMM_REGENERATED")
+# Written by the replicate study (python -m vlmm.claims) and by `make fragility` (tools/portability.py), not by a
+# notebook: tests/test_claims.py re-runs a replicate of each data set, and checks fragility.csv is current.
+FRAGILITY = ("fragility.csv", "fragility_causes.csv")
+MADE_ELSEWHERE = (*claims.OUTPUTS, *FRAGILITY)
 # RMS tolerance for PNGs: an identical re-render gives 0, an anti-aliasing
 # change about 7, a real change (a moved curve, a 5° camera turn) 20 or more.
 PNG_TOLERANCE = 5.0
@@ -22,10 +27,8 @@ PNG_TOLERANCE = 5.0
 @pytest.mark.skipif(not REGENERATED, reason="set VLMM_REGENERATED (make test does) to compare")
 def test_regenerated_figures_match_committed():
     regen = Path(REGENERATED)
-    # The replicate study's CSVs are written by `python -m vlmm.claims`, not by a
-    # notebook; tests/test_claims.py re-runs a replicate of each data set instead.
     committed = sorted(p for p in COMMITTED_FIGURES.iterdir()
-                       if p.suffix in (".png", ".csv", ".gif", ".md") and p.name not in claims.OUTPUTS)
+                       if p.suffix in (".png", ".csv", ".gif", ".md") and p.name not in MADE_ELSEWHERE)
     assert committed, "no committed figures"
     missing = [p.name for p in committed if not (regen / p.name).exists()]
     assert not missing, f"the notebooks no longer write {missing}"
@@ -39,7 +42,22 @@ def test_regenerated_figures_match_committed():
         elif path.suffix == ".gif":
             assert new.stat().st_size > 0
         else:
-            assert new.read_bytes() == path.read_bytes(), f"{path.name} differs from its regeneration"
+            # Byte for byte on x86-64; elsewhere the same words and numbers at their shown precision.
+            assert precision.same(path.read_bytes(), new.read_bytes()), f"{path.name} differs from its regeneration"
+
+
+def test_shown_precision(monkeypatch):
+    """Off x86-64 the comparison allows one unit in the last shown digit, never a changed word or count."""
+    monkeypatch.setenv("VLMM_SHOWN_PRECISION", "1")
+    assert not precision.exact()
+    committed = "claim,value,verdict\nfig4,0.847,holds\nkeys,5,\nsd,1.2e-05,\n"
+    assert precision.same(committed, committed.replace("0.847", "0.848").replace("1.2e-05", "1.3e-05"))
+    for changed in (committed.replace("0.847", "0.849"), committed.replace("holds", "fails"),
+                    committed.replace("5", "6"), committed.replace("1.2e-05", "1.4e-05")):
+        assert not precision.same(committed, changed)
+    monkeypatch.delenv("VLMM_SHOWN_PRECISION")
+    if precision.exact():
+        assert not precision.same(committed, committed.replace("0.847", "0.848"))
 
 
 def test_savefig_writes_the_same_bytes_twice(tmp_path):

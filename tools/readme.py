@@ -27,8 +27,10 @@ FILES = {
     "notebook_timings": ROOT / "bench" / "notebook_timings.md",
     "teaching": ROOT / "bench" / "teaching.md",
     "bench": ROOT / "bench" / "results.md",
+    "portability": ROOT / "bench" / "portability.md",
 }
-MADE_BY = {"table": "make figures", "gallery": "make figures"}  # the rest: make bench
+MADE_BY = {"table": "make figures", "gallery": "make figures",
+           "portability": "make portability-report"}  # the rest: make bench
 # (figure, the paper's caption, what it shows, table rows to summarise (quantity prefix), notebooks)
 GALLERY = [
     ("fig01a_shape_representation.png", "Fig. 1(a) Spline-based shape representation",

@@ -42,6 +42,7 @@ statistic, how much of the spread over replicates that noise explains
 (``figures/monte_carlo.csv``). Prototypes use one k-means restart instead
 of five (their seed varies between replicates anyway).
 """
+import dataclasses
 import functools
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -184,11 +185,14 @@ def replicate_seeds(name, r, draw=None):
 
 
 def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLICATE_EVERY,
-              n_synthesis=SYNTHESIS_SAMPLES, synthesis=True, draw=None):
+              n_synthesis=SYNTHESIS_SAMPLES, synthesis=True, draw=None, perturb=False):
     """The whole pipeline once, from fresh data: every statistic the claims and the table use.
 
     ``draw`` redraws only the Monte Carlo and the synthetic routines (see
-    :func:`replicate_seeds`).
+    :func:`replicate_seeds`). ``perturb`` moves every configuration value of
+    the data by one unit in the last place (float64), a change at the level
+    of rounding: how far a statistic then moves says how near its discrete
+    decisions sit to a knife edge (``tools/portability.py fragility``).
 
     Returns
     -------
@@ -198,7 +202,7 @@ def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLI
         the Figure 9 diagnosis (grammar, triples in order, restarts, jumps).
     """
     _, _, mc_seed, syn_seed = replicate_seeds(name, r, draw)
-    ds, protos = _data(name, r, variability)
+    ds, protos = _data(name, r, variability, perturb)
     s = experiments.SETTINGS[name]
     out = {}
     errors = {}
@@ -242,10 +246,14 @@ def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLI
 
 
 @functools.lru_cache(maxsize=2)
-def _data(name, r, variability):
+def _data(name, r, variability, perturb=False):
     """Replicate r's data and prototypes (kept for the Monte Carlo draws of the same replicate)."""
     data_seed, proto_seed, _, _ = replicate_seeds(name, r)
     ds = datasets.synthesise(name, data_seed, variability)
+    if perturb:
+        def nudged(seqs):
+            return [dataclasses.replace(q, C=np.nextafter(np.asarray(q.C, float), np.inf)) for q in seqs]
+        ds = dataclasses.replace(ds, train=nudged(ds.train), test=nudged(ds.test))
     return ds, experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)
 
 
@@ -260,7 +268,7 @@ def _replicate_group(group):
 
 def _data_key(job):
     name, r, kwargs = job
-    return name, r, kwargs.get("variability", 1.0)
+    return name, r, kwargs.get("variability", 1.0), kwargs.get("perturb", False)
 
 
 def run(names=datasets.NAMES, n_replicates=10, n_jobs=None, done=None, **kwargs):
@@ -505,15 +513,22 @@ def main(argv=None):
     """
     import argparse
     import time
+    from pathlib import Path
 
     from . import _io
     from .paths import FIGURES
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
     parser.add_argument("--replicates", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--study-only", metavar="CSV", type=Path,
+                        help="run the replicates only and write their table to CSV (tools/portability.py)")
+    parser.add_argument("--perturb", action="store_true", help="with --study-only: every value one ulp up")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     names = datasets.NAMES
+    if args.study_only:
+        _io.write_csv(args.study_only, run(n_replicates=args.replicates, n_jobs=args.jobs, perturb=args.perturb))
+        return 0
     jobs = (_study_jobs(names, args.replicates) + _regularity_jobs(names, LEVELS, REGULARITY_REPLICATES, True)
             + _monte_carlo_jobs(names, 0, MONTE_CARLO_DRAWS))
     done = {_job_key(job): stats for job, stats in _run_jobs(jobs, args.jobs)}
