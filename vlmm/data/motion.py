@@ -113,7 +113,13 @@ def read_c3d(path, markers_only=True):
     >>> rec = read_c3d("walk.c3d")                      # doctest: +SKIP
     >>> strikes = rec.events[rec.events["label"] == "Foot Strike"]["frame"]  # doctest: +SKIP
     """
-    import ezc3d  # imported here so that the synthetic data need no compiled reader
+    try:
+        import ezc3d  # imported here so that the synthetic data need no compiled reader
+    except ImportError:
+        import platform
+        raise ImportError(f"reading {path} needs ezc3d, which is not installed; it publishes no wheel for "
+                          f"{platform.system()} on {platform.machine()} (requirements.txt leaves it out there), "
+                          "so install it from source or conda-forge to read C3D files") from None
 
     c3d = ezc3d.c3d(str(path))
     point = c3d["parameters"]["POINT"]
