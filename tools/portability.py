@@ -410,18 +410,22 @@ def measure(tree, names, scratch, out):
 def report(payload):
     lines = [f"Committed outputs of {payload['commit']} rebuilt under each imitation "
              f"(`python tools/portability.py measure`; this machine's OpenBLAS kernel: {payload['host_kernel']}).",
-             "", "| imitation | synthetic data moved | outputs moved | largest change |", "|---|---|---|---|"]
+             "", "| imitation | settings | synthetic data moved | outputs moved | largest change |",
+             "|---|---|---|---|---|"]
     for name, r in payload["results"].items():
+        settings = " ".join(f"`{k}={v}`" for k, v in r["env"].items()) or "(none)"
         worst = ""
         rows = [(p, d) for p, d in r["figures"].items() if d.get("worst")]
         if rows:
             p, d = max(rows, key=lambda x: x[1]["worst"])
             worst = f"{Path(p).name}: {d['where']} (rel. {d['worst']:.1e})"
-        lines.append(f"| {name} | {len(r['data'])} | {len(r['figures'])} | {worst} |")
+        lines.append(f"| {name} | {settings} | {len(r['data'])} | {len(r['figures'])} | {worst} |")
+    moved = {name: r for name, r in payload["results"].items() if r["data"] or r["figures"]}
+    if not moved:
+        return "\n".join(lines + ["", "Nothing moved under any imitation: every committed file came out byte for byte."]) + "\n"
     lines += ["", "Per imitation, every output that moved:", ""]
-    for name, r in payload["results"].items():
-        env = " ".join(f"`{k}={v}`" for k, v in r["env"].items()) or "(nothing changed)"
-        lines.append(f"- **{name}** {env}")
+    for name, r in moved.items():
+        lines.append(f"- **{name}**")
         for p, d in {**r["data"], **r["figures"]}.items():
             if "worst" in d:
                 extra = f", {d['text_cells']} text" if d.get("text_cells") else ""
