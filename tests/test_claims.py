@@ -20,18 +20,21 @@ def test_rules_in_one_replicate(rule, value, ratio, holds):
     assert claims.RULES[rule].holds_in(value, ratio) is holds
 
 
-#: sha256 of the rules' text and thresholds, pinned on 2026-12-14 (after rewording "95% interval" as
-#: "97.5th percentile of the replicates", which changed no rule).
-DIGEST = "fb94bcfcbc677068"
+#: sha256 of the rules' text, kinds and thresholds, pinned on 2026-12-16 for the amended rules (typical effect for
+#: ratios, share of replicates for shares), before the study they judge was re-run with 20 replicates.
+DIGEST = "6f9c271da45c1e54"
+
+
+def _rules_text():
+    return repr([(r.name, r.text, r.kind, r.threshold) for r in claims.RULES.values()]) + repr(
+        (claims.RATIO_THRESHOLD, claims.SUBSTANTIAL, claims.CONSISTENT_SHARE, claims.PROGRESSION, claims.RANDOM,
+         claims.CONFIDENCE, claims.MAJORITY))
 
 
 def test_the_rules_are_pinned():
     """The rules decide the verdicts, so changing one must be a deliberate commit that updates this digest."""
     import hashlib
-    text = repr([(r.name, r.text) for r in claims.RULES.values()]) + repr(
-        (claims.RATIO_THRESHOLD, claims.SUBSTANTIAL, claims.CONSISTENT_SHARE, claims.PROGRESSION, claims.RANDOM,
-         claims.INTERVAL))
-    assert hashlib.sha256(text.encode()).hexdigest()[:16] == DIGEST
+    assert hashlib.sha256(_rules_text().encode()).hexdigest()[:16] == DIGEST
 
 
 def _table(values, claim="fig10_structured_vs_prototype", dataset="silhouette", variant="paper"):
@@ -39,23 +42,45 @@ def _table(values, claim="fig10_structured_vs_prototype", dataset="silhouette", 
                          for r, v in enumerate(values)])
 
 
-def test_verdicts_from_replicates():
-    # Every replicate below 1 and the interval too: holds.
-    values = [0.8, 0.85, 0.9, 0.95, 0.97]
+def test_a_ratio_is_judged_by_its_typical_effect():
+    from scipy import stats
+    values = [0.8, 0.82, 0.85, 0.88, 0.9, 0.92, 0.95, 1.02]
     row = claims.summarise(_table(values)).iloc[0]
-    assert (row.verdict, row.n_holding, row.n_replicates) == ("holds", 5, 5)
-    assert row.value == pytest.approx(0.9) and row.ci_high == pytest.approx(np.percentile(values, 97.5))
+    logs = np.log(values)
+    half = stats.t.ppf(0.975, 7) * logs.std(ddof=1) / np.sqrt(8)
+    assert row.judged_by == "typical effect" and row.test == "Wilcoxon signed-rank"
+    assert (row.value, row.ci_low, row.ci_high) == pytest.approx(
+        (np.exp(logs.mean()), np.exp(logs.mean() - half), np.exp(logs.mean() + half)))
+    assert row.ci_high < 1 and row.verdict == "holds"           # one replicate above 1 does not make it "mixed"
+    assert row.verdict_unanimity == "mixed" and row.n_holding == 7
+    assert row.p_value == pytest.approx(stats.wilcoxon(logs).pvalue)
+    # An interval across 1: inconclusive; entirely above: fails.
+    assert claims.summarise(_table([0.8, 1.2, 0.9, 1.1])).iloc[0].verdict == "inconclusive"
+    assert claims.summarise(_table([1.05, 1.1, 1.08, 1.12, 1.06])).iloc[0].verdict == "fails"
+    # "Substantially better" judges the interval against 0.9.
+    fig4 = "fig4_vlmm5_vs_first_order"
+    assert claims.summarise(_table([0.8, 0.82, 0.84], claim=fig4)).iloc[0].verdict == "holds"
+    assert claims.summarise(_table([0.86, 0.9, 0.94], claim=fig4)).iloc[0].verdict == "inconclusive"
+    assert claims.summarise(_table([0.95, 0.97, 0.96], claim=fig4)).iloc[0].verdict == "fails"
+
+
+def test_a_share_is_judged_by_the_share_of_replicates():
+    # Bimodal, as Figure 9 on the silhouettes: 8 of 10 replicates at 1, 2 far below.
+    values = [1.0] * 8 + [0.29, 0.53]
+    row = claims.summarise(_table(values, claim="fig9_order_N4")).iloc[0]
+    assert (row.judged_by, row.n_holding, row.value) == ("share of replicates", 8, 0.8)
+    assert (row.ci_low, row.ci_high) == pytest.approx(claims.holding_interval(8, 10))
+    assert row.verdict == "inconclusive"                      # [0.44, 0.97] straddles one half
+    assert claims.summarise(_table([1.0] * 16 + [0.3] * 4, claim="fig9_order_N4")).iloc[0].verdict == "holds"
+    assert claims.summarise(_table([0.3] * 10, claim="fig9_order_N4")).iloc[0].verdict == "fails"
     # 5 of 5: the exact (Clopper-Pearson) 95% interval is [0.025^(1/5), 1]; 0 of 5: [0, 1 - 0.025^(1/5)].
-    assert claims.holding_interval(row.n_holding, row.n_replicates) == (pytest.approx(0.025 ** 0.2), 1.0)
+    assert claims.holding_interval(5, 5) == (pytest.approx(0.025 ** 0.2), 1.0)
     assert claims.holding_interval(0, 5) == (0.0, pytest.approx(1 - 0.025 ** 0.2))
-    # Some above 1: mixed; all above: fails.
-    assert claims.summarise(_table([0.8, 0.9, 1.1])).iloc[0].verdict == "mixed"
-    assert claims.summarise(_table([1.05, 1.2])).iloc[0].verdict == "fails"
     # "Consistently better" needs the ratio of the same replicate below 1 too.
     shares = _table([0.95, 0.97], claim="fig10_share_of_horizons_better")
     ratios = _table([0.9, 1.02])
     row = claims.summarise(pd.concat([shares, ratios])).set_index("claim").loc["fig10_share_of_horizons_better"]
-    assert (row.n_holding, row.verdict) == (1, "mixed")
+    assert row.n_holding == 1
 
 
 @pytest.fixture(scope="module")
@@ -66,13 +91,12 @@ def committed():
 def test_committed_claims_follow_from_committed_replicates(committed):
     again = claims.summarise(committed)
     stored = pd.read_csv(COMMITTED_FIGURES / "claims.csv")
-    # Exactly the columns the replication-rigour issue asked for, in its order.
-    assert list(again.columns) == list(stored.columns) == ["claim", "dataset", "variant", "statistic", "value",
-                                                           "ci_low", "ci_high", "n_replicates", "n_holding", "verdict"]
-    assert (again["verdict"] == stored["verdict"]).all() and (again["n_holding"] == stored["n_holding"]).all()
-    numbers = ["value", "ci_low", "ci_high"]
+    assert list(again.columns) == list(stored.columns) == list(claims.COLUMNS)
+    for col in ("judged_by", "test", "verdict", "verdict_unanimity", "n_holding"):
+        assert (again[col] == stored[col]).all(), col
+    numbers = ["value", "ci_low", "ci_high", "p_value", "median", "min", "max", "holding_low", "holding_high"]
     np.testing.assert_allclose(again[numbers], stored[numbers], rtol=1e-5)
-    assert (stored["n_replicates"] >= 10).all()
+    assert (stored["n_replicates"] >= claims.REPLICATES).all()
 
 
 @pytest.mark.parametrize("name", ["silhouette", "markers"])

@@ -1,4 +1,4 @@
-"""The paper's claims as rules written down before the numbers, and the replicates that test them.
+"""The paper's claims as rules pinned before the numbers they judge, and the replicates that test them.
 
 Each claim of the paper becomes a statistic computed on one run of the whole
 pipeline (a *replicate*: a fresh synthetic performer, video or capture, fresh
@@ -15,25 +15,35 @@ this module before any replicate was run:
   the statistic is the smaller of the two shares;
 * **random order**: that statistic is at most 0.8, clearly short of 0.95.
 
-Over R replicates a claim's value is the median of its statistic, its
-interval (``ci_low``, ``ci_high``: the names the issue gave the columns) the
-2.5th and 97.5th percentiles of the replicates' values (with ten replicates
-these lie near the second-smallest and second-largest: a range of what a
-fresh performer gives, not a confidence interval of the median), and its
-verdict is ``holds`` when the rule holds in every replicate and the interval
-lies on the rule's side of the threshold (for ratios: below 1; for
-"substantially", the median too at most 0.9), ``fails`` when the rule holds
-in none, and ``mixed`` otherwise.
+Over R replicates (:data:`REPLICATES`) the claims are judged as an
+empirical study judges an effect over independent seeds (:meth:`Rule.judge`):
 
-"Mixed" covers anything from 1 to R - 1 replicates holding, so wherever a
-verdict is shown it carries a 95% Clopper-Pearson interval for the
-probability that its rule holds on a fresh replicate
-(:func:`holding_interval` of ``n_holding`` and ``n_replicates``). It was
-added after the first results were seen and changes no verdict. The rules
-themselves and the first study landed in one commit, so that they were
-written first cannot be checked from the history; since then a test pins
-their text and thresholds (``tests/test_claims.py``), so a change to a rule
-is a deliberate, visible commit.
+* a **ratio** (Figures 4 and 10) by its *typical effect*, the geometric mean
+  of the replicates' ratios with a 95% t interval on the log ratios, beside
+  Wilcoxon's signed-rank test: ``holds`` when the interval lies entirely on
+  the claimed side of the threshold (below 1; for "substantially", at most
+  0.9), ``fails`` when entirely on the other, ``inconclusive`` otherwise;
+* a **share** (Figure 9's order, Figure 10's share of horizons) by the
+  *share of replicates* in which its rule holds, with its 95%
+  Clopper-Pearson interval: ``holds`` above one half (most performers),
+  ``fails`` below, ``inconclusive`` across. These statistics are bimodal over
+  replicates (a structured model either finds the routine's keys or does
+  not), so a typical share would describe no performer.
+
+How heterogeneous performers are is reported beside the verdict, not in it:
+the share of replicates holding with its Clopper-Pearson interval for every
+claim, and the statistic's median, min and max.
+
+These rules amend the first release's, under which ``holds`` meant every
+replicate on the rule's side (with 10 replicates, a claim true for 90% of
+performers read "holds" 35% of the time) and anything between read "mixed".
+They were written after an independent reading computed them on the first
+study's replicates (the issue quotes those numbers), and pinned by a test
+(``tests/test_claims.py``, a digest of their text and thresholds) before the
+study was re-run with 20 replicates; the first release's verdict is kept
+beside the new one (``verdict_unanimity``) for this release. The first
+rules and the first study landed in one commit, so that those were written
+first cannot be checked from the history.
 
 Replicates are cheaper than the headline figures in one place only, the
 Monte Carlo: 5 continuations from every third frame instead of 50 from
@@ -61,16 +71,31 @@ SUBSTANTIAL = 0.9
 CONSISTENT_SHARE = 0.9
 PROGRESSION = 0.95
 RANDOM = 0.8
+#: The confidence of every interval: of the typical effect, and of the share of replicates holding.
+CONFIDENCE = 0.95
+#: A share-of-replicates verdict holds when the interval of the share lies above this: most performers.
+MAJORITY = 0.5
+#: The percentiles of the first release's unanimity verdict (kept beside the new one for one release).
 INTERVAL = (2.5, 97.5)
-#: The confidence of the interval on the share of replicates in which a rule holds.
-HOLDING_CONFIDENCE = 0.95
 
 
 @dataclass(frozen=True)
 class Rule:
-    """A claim's rule: ``text`` as quoted, a test of one replicate and of the spread over all."""
+    """A claim's rule: ``text`` as quoted; how one replicate is judged, and how the replicates together are.
+
+    ``kind`` says how the replicates are judged together. ``"ratio"``: the
+    typical effect, the geometric mean of the replicates' ratios with a 95%
+    interval (t on the log ratios), against ``threshold``; the paired test is
+    Wilcoxon's signed-rank test of the log ratios against log ``threshold``.
+    ``"share"``: the share of replicates in which the rule holds, with its 95%
+    Clopper-Pearson interval, against :data:`MAJORITY` (for statistics that
+    are shares themselves, often bimodal over replicates: a typical share
+    would describe no performer); the test is the exact binomial test.
+    """
     name: str
     text: str
+    kind: str
+    threshold: float = float("nan")
 
     def holds_in(self, value, ratio=None):
         """Does the rule hold in one replicate (``ratio``: the replicate's ratio, for "consistently")?"""
@@ -80,26 +105,68 @@ class Rule:
                 "correct progression": value >= PROGRESSION,
                 "random order": value <= RANDOM}[self.name]
 
-    def interval_agrees(self, median, low, high):
-        """Is the spread over replicates (``low``, ``high``: its 2.5th and 97.5th percentiles) on the rule's side?"""
-        return {"better": high < RATIO_THRESHOLD,
-                "substantially better": median <= SUBSTANTIAL and high < RATIO_THRESHOLD,
-                "consistently better": low >= CONSISTENT_SHARE,
-                "correct progression": low >= PROGRESSION,
-                "random order": high <= RANDOM}[self.name]
+    def judge(self, low, high):
+        """The verdict from an interval: ``holds`` entirely on the claimed side, ``fails`` entirely off it."""
+        if self.kind == "share":
+            return "holds" if low > MAJORITY else "fails" if high < MAJORITY else "inconclusive"
+        if self.name == "better":
+            return "holds" if high < self.threshold else "fails" if low >= self.threshold else "inconclusive"
+        return "holds" if high <= self.threshold else "fails" if low > self.threshold else "inconclusive"
+
+    def unanimity(self, values, holding):
+        """The first release's verdict (every replicate holds and its percentiles agree): shown beside, not used."""
+        median = float(np.median(values))
+        low, high = (float(x) for x in np.percentile(values, INTERVAL))
+        agrees = {"better": high < RATIO_THRESHOLD,
+                  "substantially better": median <= SUBSTANTIAL and high < RATIO_THRESHOLD,
+                  "consistently better": low >= CONSISTENT_SHARE,
+                  "correct progression": low >= PROGRESSION,
+                  "random order": high <= RANDOM}[self.name]
+        return "holds" if holding == len(values) and agrees else "fails" if holding == 0 else "mixed"
 
 
 RULES = {r.name: r for r in (
-    Rule("better", f"the ratio of mean E_T is below {RATIO_THRESHOLD:g}, and so is the 97.5th percentile "
-                   "of the replicates"),
-    Rule("substantially better", f"the ratio of mean E_T is at most {SUBSTANTIAL:g}, and its 97.5th "
-                                 f"percentile over the replicates below {RATIO_THRESHOLD:g}"),
-    Rule("consistently better", f"lower E_T at {100 * CONSISTENT_SHARE:.0f}% or more of the horizons "
-                                "T = 1..H, with the ratio of mean E_T below 1"),
-    Rule("correct progression", f"{100 * PROGRESSION:.0f}% or more of generated movement changes follow the "
-                                "routine's grammar, and of its triples of blocks come in the routine's order"),
-    Rule("random order", f"the smaller of those two shares is at most {RANDOM:g}"),
+    Rule("better", f"the geometric mean over replicates of the ratio of mean E_T, with its 95% interval, is "
+                   f"below {RATIO_THRESHOLD:g}", "ratio", RATIO_THRESHOLD),
+    Rule("substantially better", f"the geometric mean over replicates of the ratio of mean E_T, with its 95% "
+                                 f"interval, is at most {SUBSTANTIAL:g}", "ratio", SUBSTANTIAL),
+    Rule("consistently better", f"in most replicates (the 95% interval of the share above {MAJORITY:g}) E_T is "
+                                f"lower at {100 * CONSISTENT_SHARE:.0f}% or more of the horizons T = 1..H, "
+                                "with that replicate's ratio of mean E_T below 1 (our reading of 'consistently')",
+         "share"),
+    Rule("correct progression", f"in most replicates (the 95% interval of the share above {MAJORITY:g}) "
+                                f"{100 * PROGRESSION:.0f}% or more of generated movement changes follow the "
+                                "routine's grammar, and of its triples of blocks come in the routine's order",
+         "share"),
+    Rule("random order", f"in most replicates (the 95% interval of the share above {MAJORITY:g}) the smaller of "
+                         f"those two shares is at most {RANDOM:g}", "share"),
 )}
+
+
+def typical_ratio(ratios, confidence=CONFIDENCE):
+    """The geometric mean of ratios over replicates and its t interval (on the log ratios).
+
+    Replicates are independent draws of a performer, and a ratio's logarithm
+    is the natural scale for "x% better" (symmetric, additive); with 10 to 20
+    replicates a t interval is the standard choice (a percentile bootstrap
+    over so few values covers less than its nominal 95%).
+
+    >>> [round(x, 4) for x in typical_ratio([0.8, 0.9, 1.0])]
+    [0.8963, 0.6792, 1.1827]
+    """
+    from scipy.stats import t
+    logs = np.log(np.asarray(ratios, float))
+    mean, n = float(logs.mean()), logs.size
+    half = float(t.ppf(0.5 + confidence / 2, n - 1) * logs.std(ddof=1) / np.sqrt(n)) if n > 1 else float("inf")
+    return float(np.exp(mean)), float(np.exp(mean - half)), float(np.exp(mean + half))
+
+
+def wilcoxon_p(ratios, threshold):
+    """Two-sided p of Wilcoxon's signed-rank test of log(ratio / threshold) over replicates (paired: each
+    replicate's two models saw the same data); 1 when every ratio equals the threshold."""
+    from scipy.stats import wilcoxon
+    d = np.log(np.asarray(ratios, float) / threshold)
+    return 1.0 if not np.any(d) else float(wilcoxon(d).pvalue)
 
 
 @dataclass(frozen=True)
@@ -150,6 +217,9 @@ VARIANTS = {
 #: M_k's memory in Figure 10 (the paper's) and the N values of Figure 9.
 STRUCTURED_N = {"silhouette": 6, "markers": 4}
 SYNTHESIS_N = {"silhouette": (1, 4, 8), "markers": (1, 2, 4)}
+#: Replicates of the study: enough that the share-of-replicates intervals can decide (8 of 10 holding
+#: gives [0.44, 0.97]; 16 of 20 gives [0.56, 0.94]).
+REPLICATES = 20
 REPLICATE_SAMPLES = 5
 REPLICATE_EVERY = 3
 SYNTHESIS_SAMPLES = 100
@@ -271,7 +341,7 @@ def _data_key(job):
     return name, r, kwargs.get("variability", 1.0), kwargs.get("perturb", False)
 
 
-def run(names=datasets.NAMES, n_replicates=10, n_jobs=None, done=None, **kwargs):
+def run(names=datasets.NAMES, n_replicates=REPLICATES, n_jobs=None, done=None, **kwargs):
     """Replicates 0 .. n_replicates - 1 of each data set, in parallel processes.
 
     Returns
@@ -322,20 +392,26 @@ def _run_jobs(jobs, n_jobs, done=None):
     return [(job, done[_job_key(job)]) for job in jobs]
 
 
-#: The columns of ``figures/claims.csv``, as the replication-rigour issue specified them.
-COLUMNS = ("claim", "dataset", "variant", "statistic", "value", "ci_low", "ci_high", "n_replicates", "n_holding",
-           "verdict")
+#: The columns of ``figures/claims.csv``.
+COLUMNS = ("claim", "dataset", "variant", "statistic", "judged_by", "value", "ci_low", "ci_high", "test", "p_value",
+           "median", "min", "max", "n_replicates", "n_holding", "holding_low", "holding_high", "verdict",
+           "verdict_unanimity")
 
 
 def summarise(per_replicate):
     """``figures/claims.csv``: one row per claim, data set and variant, verdicts by :data:`RULES`.
 
-    Columns (:data:`COLUMNS`): claim, dataset, variant, statistic, value (the
-    median over replicates), ci_low, ci_high (their 2.5th and 97.5th
-    percentiles), n_replicates, n_holding (replicates in which the rule
-    holds), verdict.
+    Columns (:data:`COLUMNS`): what is judged (``judged_by``: ``typical
+    effect`` for ratios, ``share of replicates`` for shares) and its value
+    with a 95% interval (``ci_low``, ``ci_high``: the t interval of the
+    geometric mean, or the Clopper-Pearson interval of the share holding), the
+    paired test and its p; the statistic's median, min and max over the
+    replicates; n_replicates, n_holding (replicates in which the rule holds)
+    and its Clopper-Pearson interval; the verdict (:meth:`Rule.judge`); and
+    the first release's unanimity verdict beside it (:meth:`Rule.unanimity`).
     """
     import pandas as pd
+    from scipy.stats import binomtest
     table = per_replicate.pivot_table(index=["dataset", "replicate"], columns="statistic", values="value")
     rows = []
     for c in claims():
@@ -346,22 +422,24 @@ def summarise(per_replicate):
         ratios = (table.loc[c.dataset, f"fig10_structured_vs_prototype/{c.variant}"].to_numpy()
                   if c.rule == "consistently better" else [None] * values.size)
         rule = RULES[c.rule]
-        holding = sum(rule.holds_in(v, q) for v, q in zip(values, ratios))
-        median = float(np.median(values))
-        low, high = (float(x) for x in np.percentile(values, INTERVAL))
-        if holding == values.size and rule.interval_agrees(median, low, high):
-            verdict = "holds"
-        elif holding == 0:
-            verdict = "fails"
+        holding = int(sum(rule.holds_in(v, q) for v, q in zip(values, ratios)))
+        holding_low, holding_high = holding_interval(holding, values.size)
+        if rule.kind == "ratio":
+            judged, (value, low, high) = "typical effect", typical_ratio(values)
+            test, p = "Wilcoxon signed-rank", wilcoxon_p(values, rule.threshold)
         else:
-            verdict = "mixed"
+            judged, value, low, high = "share of replicates", holding / values.size, holding_low, holding_high
+            test, p = "binomial", float(binomtest(holding, values.size, MAJORITY).pvalue)
         rows.append(dict(claim=c.claim, dataset=c.dataset, variant=c.variant, statistic=c.statistic,
-                         value=median, ci_low=low, ci_high=high, n_replicates=int(values.size),
-                         n_holding=int(holding), verdict=verdict))
+                         judged_by=judged, value=value, ci_low=low, ci_high=high, test=test, p_value=p,
+                         median=float(np.median(values)), min=float(values.min()), max=float(values.max()),
+                         n_replicates=int(values.size), n_holding=holding, holding_low=holding_low,
+                         holding_high=holding_high, verdict=rule.judge(low, high),
+                         verdict_unanimity=rule.unanimity(values, holding)))
     return pd.DataFrame(rows, columns=list(COLUMNS))
 
 
-def holding_interval(n_holding, n_replicates, confidence=HOLDING_CONFIDENCE):
+def holding_interval(n_holding, n_replicates, confidence=CONFIDENCE):
     """95% Clopper-Pearson interval of the probability that a rule holds on a fresh replicate.
 
     >>> [round(x, 3) for x in holding_interval(10, 10)]
@@ -518,7 +596,7 @@ def main(argv=None):
     from . import _io
     from .paths import FIGURES
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
-    parser.add_argument("--replicates", type=int, default=10)
+    parser.add_argument("--replicates", type=int, default=REPLICATES)
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--study-only", metavar="CSV", type=Path,
                         help="run the replicates only and write their table to CSV (tools/portability.py)")
