@@ -108,9 +108,6 @@ FIG05 := figures/fig09_synthesis_strips.png figures/fig09_order.csv \
 	figures/fig06_synthesized_humanoid.png figures/fig06_synthesized_humanoid.gif
 $(eval $(call notebook_rule,notebooks/05-structured-synthesis.ipynb,$(FIG05),))
 
-FIG06 := figures/fig10_prediction_error_structured.png figures/fig10_prediction_error.csv \
-	figures/fig10_diagnosis.csv figures/fig07b_extrapolation_structured.png
-$(eval $(call notebook_rule,notebooks/06-structured-prediction.ipynb,$(FIG06),))
 
 # The replicate study and the regularity control (vlmm/claims.py), a script
 # rather than a notebook: it runs its replicates in parallel processes.
@@ -118,6 +115,11 @@ CLAIMS := figures/claims.csv figures/replicates.csv figures/regularity.csv figur
 $(CLAIMS) &: $(DATA) $(LIB) | $(STAMP)
 	$(BIN)/python -m vlmm.claims
 	touch $(CLAIMS)
+
+# Notebook 06 reads the replicates (the N_k chosen in each).
+FIG06 := figures/fig10_prediction_error_structured.png figures/fig10_prediction_error.csv \
+	figures/fig10_diagnosis.csv figures/fig07b_extrapolation_structured.png
+$(eval $(call notebook_rule,notebooks/06-structured-prediction.ipynb,$(FIG06),$(CLAIMS)))
 
 FIG08 := figures/fig11_selection_epsilon.png
 $(eval $(call notebook_rule,notebooks/08-model-selection.ipynb,$(FIG08),))
