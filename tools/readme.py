@@ -28,9 +28,10 @@ FILES = {
     "teaching": ROOT / "bench" / "teaching.md",
     "bench": ROOT / "bench" / "results.md",
     "portability": ROOT / "bench" / "portability.md",
+    "arm64": ROOT / "bench" / "arm64.md",
 }
-MADE_BY = {"table": "make figures", "gallery": "make figures",
-           "portability": "make portability-report"}  # the rest: make bench
+MADE_BY = {"table": "make figures", "gallery": "make figures", "portability": "make portability-report",
+           "arm64": "tools/emulated_arm64.sh"}  # the rest: make bench
 # (figure, the paper's caption, what it shows, table rows to summarise (quantity prefix), notebooks)
 GALLERY = [
     ("fig01a_shape_representation.png", "Fig. 1(a) Spline-based shape representation",
@@ -45,7 +46,7 @@ GALLERY = [
      "prototype VLMM states", ["02"]),
     ("fig04_prediction_error.png", "Fig. 4 Comparing variable length Markov models over prototypes ... "
      "mean error ± mean absolute deviation", "First-order Markov model against VLMMs with N = 5 and 20; "
-     "the verdict over ten replicates: median [95% interval]; replicates holding.", "fig4 ", ["03", "07"]),
+     "the verdict over the replicates: geometric mean [95% CI]; replicates holding.", "fig4 ", ["03", "07"]),
     ("fig05_hierarchical_model.png", "Fig. 5 Illustrating a hierarchical behaviour model ... three "
      "alternative templates for a single embedded atomic movement",
      "The whole M_k (N = 1) with keys as poses, and the templates of the atomic behaviour whose "
@@ -61,7 +62,7 @@ GALLERY = [
      "structured M_k states", ["04"]),
     ("fig09_synthesis_strips.png", "Fig. 9 Sample exercise routine sequences, (a) N = 1, (b) N = 4, "
      "(c) N = 8", "Entirely synthetic routines from structured models; the order of movements measured "
-     "over many samples and ten replicates.", "fig9 ", ["05", "07"]),
+     "over many samples and the replicates: the share of replicates holding [95% CI].", "fig9 ", ["05", "07"]),
     ("fig10_prediction_error_structured.png", "Fig. 10 Mean predictor performance in the augmented "
      "configuration space", "Structured models (the paper's, and an improved variant) against the "
      "prototype VLMM, with a measured diagnosis.", "fig10 ", ["06", "07"]),
@@ -85,10 +86,10 @@ def _summary(table, prefix):
     rows = table[table["quantity"].str.startswith(prefix)]
     if rows.empty:
         return ""
-    verdicts = sorted(set(rows["verdict"]))
-    items = "; ".join(f"{r.dataset} {r.quantity.removeprefix(prefix).strip(' :,')}: {r.ours} "
-                      f"(paper {r.paper}, {r.verdict})" for r in rows.itertuples())
-    return f" **{', '.join(verdicts)}** — {items}"
+    # Each verdict with the data set and variant it belongs to, then our numbers and what the paper says.
+    items = "; ".join(f"{r.dataset} {r.quantity.removeprefix(prefix).strip(' :,')}: **{r.verdict}** — {r.ours} "
+                      f"(paper {r.paper})" for r in rows.itertuples())
+    return f" {items}"
 
 
 def _missing(name, path):

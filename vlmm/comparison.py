@@ -15,7 +15,7 @@ import pandas as pd
 
 from . import experiments, paper
 from .claims import (LEVELS, REGULARITY_REPLICATES, RULES, SYNTHESIS_SAMPLES, calibrated_level, claims,
-                     holding_interval, regularity_summary)
+                     regularity_summary)
 from .data import datasets
 from .paths import COMMITTED_FIGURES
 
@@ -49,8 +49,10 @@ def _settings(rows, data):
 
 
 def _range(per_replicate, name, statistic):
-    v = per_replicate[(per_replicate.dataset == name) & (per_replicate.statistic == statistic)]["value"]
-    return f"{v.min():.0f}–{v.max():.0f}" if v.size else "–"
+    """"over R replicates a–b": the range of a statistic over the study's replicates."""
+    v = per_replicate[(per_replicate.dataset == name) & (per_replicate.statistic == statistic)]
+    return (f"over {v.replicate.nunique()} replicates {v.value.min():.0f}–{v.value.max():.0f}" if v.size
+            else "–")
 
 
 def _regularity_at(summary, name, v, statistic, digits=0):
@@ -83,7 +85,7 @@ def _sizes(rows, folder):
 
     for r in states.itertuples():
         key = f"prototype_N{r.N}_n_states"
-        why = (f"ours: automaton states |Q| / tree nodes / leaves; {STATES_RULE}. Over 10 replicates |Q| "
+        why = (f"ours: automaton states |Q| / tree nodes / leaves; {STATES_RULE}. |Q| "
                f"{_range(per_replicate, r.dataset, key)}; with identical repetitions (variability 0, {n} "
                f"replicates) {_regularity_at(summary, r.dataset, 0.0, key)}; at "
                f"{_calibration(level, r.dataset)}, {_regularity_at(summary, r.dataset, level[r.dataset], key)}")
@@ -99,7 +101,7 @@ def _sizes(rows, folder):
              "follows from the keys")
     for r in structured_states.itertuples():
         key = f"structured_N{r.N}_n_states"
-        why = (f"as above; over 10 replicates |Q| {_range(per_replicate, r.dataset, key)}; variability 0: "
+        why = (f"as above; |Q| {_range(per_replicate, r.dataset, key)}; variability 0: "
                f"{_regularity_at(summary, r.dataset, 0.0, key)}; at {_calibration(level, r.dataset)}: "
                f"{_regularity_at(summary, r.dataset, level[r.dataset], key)}")
         _row(rows, f"structured M_k states, N = {r.N}", r.dataset, r.paper_n_states,
@@ -124,10 +126,16 @@ def _claims(rows, folder):
     rule_of = {(c.claim, c.dataset, c.variant): c.rule for c in claims()}
     for r in table.itertuples():
         rule = rule_of[(r.claim, r.dataset, r.variant)]
-        holding_low, holding_high = holding_interval(r.n_holding, r.n_replicates)
-        ours = (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}]; holds in {r.n_holding}/{r.n_replicates} "
-                f"(95% CI {holding_low:.2f}–{holding_high:.2f})")
+        if r.judged_by == "typical effect":
+            ours = (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}] (geometric mean, 95% CI; Wilcoxon p = "
+                    f"{r.p_value:.3f}); holds in {r.n_holding}/{r.n_replicates} replicates "
+                    f"(95% CI {r.holding_low:.2f}–{r.holding_high:.2f})")
+        else:
+            ours = (f"holds in {r.n_holding}/{r.n_replicates} replicates (95% CI {r.ci_low:.2f}–{r.ci_high:.2f}); "
+                    f"median {r.median:.3f} [range {r.min:.3f}–{r.max:.3f}]")
         why = f"rule: {RULES[rule].text}"
+        if r.verdict != r.verdict_unanimity:
+            why += f" (the first release's unanimity rule: {r.verdict_unanimity})"
         if r.claim.startswith("fig10") and r.verdict != "holds" and (r.dataset, r.variant) in diagnosis.index:
             d = diagnosis.loc[(r.dataset, r.variant)]
             why += (f". Diagnosis (notebook 06, one run on the committed data, not the replicates): the true next "
