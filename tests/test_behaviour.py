@@ -233,29 +233,34 @@ def test_compiled_hermite_equals_scipy(rng):
                 assert np.isnan(pred[c, T - 1]).all() and np.isnan(err[c, T - 1])
 
 
+_KERNEL_CASE = """
+import numpy as np
+from vlmm.prediction import Continuations, chain_errors
+
+
+def errors():
+    rng = np.random.default_rng(5)
+    C, Cdot = rng.random((300, 39)), rng.normal(size=(300, 39))
+    Cp, Vp = rng.random((20, 39)), rng.normal(size=(20, 39))
+    tokens = rng.integers(0, 20, size=(400, 12))
+    times = np.hstack([np.zeros((400, 1)), np.cumsum(rng.uniform(1, 9, size=(400, 12)), axis=1)])
+    return chain_errors(C, Continuations(rng.integers(0, 250, 400), Cdot, tokens, times), Cp, Vp, 60)
+"""
+
+
 def test_compiled_errors_do_not_depend_on_the_compile_target(tmp_path):
     """The kernel's sums are in a fixed order, so numba's generic x86-64 target gives the same bits as the host's."""
+    import os
     import subprocess
     import sys
-    code = """
-import sys, numpy as np
-from vlmm.prediction import Continuations, chain_errors
-rng = np.random.default_rng(5)
-C, Cdot, Cp, Vp = rng.random((300, 39)), rng.normal(size=(300, 39)), rng.random((20, 39)), rng.normal(size=(20, 39))
-tokens = rng.integers(0, 20, size=(400, 12))
-times = np.hstack([np.zeros((400, 1)), np.cumsum(rng.uniform(1, 9, size=(400, 12)), axis=1)])
-cont = Continuations(rng.integers(0, 250, 400), Cdot, tokens, times)
-np.save(sys.argv[1], chain_errors(C, cont, Cp, Vp, 60))
-"""
-    runs = []
-    for name, target in (("host", None), ("generic", "generic")):
-        env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path / name)}
-        if target:
-            env["NUMBA_CPU_NAME"] = target
-        subprocess.run([sys.executable, "-c", code, str(tmp_path / f"{name}.npy")], check=True, env=env)
-        runs.append(np.load(tmp_path / f"{name}.npy"))
-    assert np.isfinite(runs[0]).any()
-    assert runs[0].tobytes() == runs[1].tobytes()
+    scope = {}
+    exec(_KERNEL_CASE, scope)                                   # compiled for this CPU (numba's cache)
+    host = scope["errors"]()
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), NUMBA_CPU_NAME="generic")
+    subprocess.run([sys.executable, "-c", _KERNEL_CASE + "\nimport sys\nnp.save(sys.argv[1], errors())\n",
+                    str(tmp_path / "generic.npy")], check=True, env=env)
+    assert np.isfinite(host).any()
+    assert host.tobytes() == np.load(tmp_path / "generic.npy").tobytes()
 
 
 # ------------------------------------------------------------- equation 9
