@@ -5,7 +5,7 @@ its figures into a scratch folder), as a student rerunning a chapter would:
 the classroom target is 30 s; then ``python -m vlmm.claims`` alone (into the
 scratch folder). (Its prototypes may come from the cache of
 ``experiments.prototypes_for``, as they would for the student.) Then, in this tree, ``touch`` the library so
-``make figures`` redoes everything (target 120 s), ``make figures`` again
+``make figures`` redoes everything (target 180 s, the verdicts issue's budget), ``make figures`` again
 (nothing to do; target 3 s) and ``make test`` with .venv present (target
 180 s). The full rebuild starts with no cached prototypes, as a fresh clone.
 After the rebuild ``git status`` must be unchanged: the same seeds give
@@ -27,7 +27,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(ROOT))
 from vlmm import _io  # noqa: E402
 
-CLASSROOM, FIGURES_BUDGET, NOOP_BUDGET, TEST_BUDGET = 30, 120, 3, 180
+CLASSROOM, FIGURES_BUDGET, NOOP_BUDGET, TEST_BUDGET = 30, 180, 3, 180
 ENV = dict(os.environ, TQDM_DISABLE="1", MPLBACKEND="Agg", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1",
            VTK_DEFAULT_OPENGL_WINDOW="vtkEGLRenderWindow", PYTHONHASHSEED="0")
 # `make bench` runs this script from a make at -j1 (one benchmark at a time); its MAKEFLAGS would make the
