@@ -188,7 +188,7 @@ nbval: $(STAMP) $(REAL)
 # Imitate another machine (another OpenBLAS kernel, numba's generic target, numpy's, OpenCV's and libm's
 # baseline paths): replicate 0 of both data sets, every notebook's shown numbers and every regenerated
 # figure must be the committed ones. CI runs it after `make test`. `make portability-report` rebuilds
-# everything under each imitation in turn and writes what moved to bench/portability.md (about 20 min).
+# everything under each imitation in turn and writes what moved to bench/portability.md (about an hour).
 portability: $(STAMP) $(REAL)
 	$(BIN)/python tools/portability.py check
 

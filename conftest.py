@@ -1,6 +1,6 @@
-"""Strict nbval, exactly on x86-64 and at the shown precision elsewhere (``tests/precision.py``).
+"""Strict nbval, exactly on Linux x86-64 and at the shown precision elsewhere (``tests/precision.py``).
 
-Every x86-64 machine gives the committed bytes, so there nbval compares every
+On Linux x86-64 the committed bytes come out, so there nbval compares every
 stored output as it is. On another architecture a stored number may differ in
 its last digit; there a cell's output counts as the same when it says the
 same words with every number equal to within one unit of its last shown

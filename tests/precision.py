@@ -1,10 +1,10 @@
-"""How the tests compare an output with its committed copy: exactly on x86-64, at the shown precision elsewhere.
+"""How tests compare an output with its committed copy: exactly on Linux x86-64, at the shown precision elsewhere.
 
-The committed figures, CSVs and notebook outputs were made on x86-64, and
-every x86-64 machine gives the same bytes (``make portability``). Another
-architecture (arm64, e.g. a teaching laptop) has other BLAS kernels and
-other compilers' rounding, so its last digits may differ where a value sits
-on a rounding boundary. There every word must still be the same (every
+The committed figures, CSVs and notebook outputs were made on Linux x86-64,
+and another x86-64 CPU's kernels give the same bytes (``make portability``).
+Another platform (arm64, e.g. a teaching laptop; macOS or Windows) has other
+BLAS kernels, compilers and libm, so its last digits may differ where a value
+sits on a rounding boundary. There every word must still be the same (every
 verdict, every label) and every decimal number equal to within one unit of
 its last shown digit; integers (counts, sizes) must be equal.
 ``VLMM_SHOWN_PRECISION=1`` asks for the lenient comparison on x86-64 too
@@ -18,8 +18,13 @@ NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?(?![
 
 
 def exact():
-    """Are outputs compared byte for byte here (x86-64, and not asked otherwise)?"""
-    return platform.machine().lower() in ("x86_64", "amd64") and not os.environ.get("VLMM_SHOWN_PRECISION")
+    """Are outputs compared byte for byte here (Linux on x86-64, and not asked otherwise)?
+
+    That is where the outputs were made and measured (``make portability``); macOS and Windows on x86-64
+    have other compilers and another libm, so they are judged at the shown precision, as arm64 is.
+    """
+    return (platform.system() == "Linux" and platform.machine().lower() in ("x86_64", "amd64")
+            and not os.environ.get("VLMM_SHOWN_PRECISION"))
 
 
 def _unit(token):

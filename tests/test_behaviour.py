@@ -155,7 +155,11 @@ def test_choices_among_equal_values_do_not_hang_on_rounding(rng):
         noisy = v * (1 + 1e-15 * rng.standard_normal(v.size))
         assert _ties.argmin(noisy) == 1 and _ties.argmax(-noisy) == 1 and _ties.argmax(noisy) == 3
     assert _ties.argmin([1.0, 1.0 + 1e-6]) == 0 and _ties.argmin([1.0 + 1e-6, 1.0]) == 1   # not ties
-    np.testing.assert_array_equal(_ties.argmin(np.array([[3.0, 1.0], [np.inf, np.inf]]), axis=1), [1, 0])
+    # Infinities and NaN as numpy treats them.
+    for v in ([0.1, 0.5, np.inf], [np.inf, np.inf], [1.0, np.nan, 0.5], [np.nan, np.nan], [3.0, -np.inf, -np.inf]):
+        assert (_ties.argmin(v), _ties.argmax(v)) == (np.argmin(v), np.argmax(v)), v
+    rows = np.array([[3.0, 1.0], [np.inf, np.inf], [np.nan, 1.0]])
+    np.testing.assert_array_equal(_ties.argmin(rows, axis=1), np.argmin(rows, axis=1))
 
 
 def test_prototypes_to_dict_round_trip(rng):

@@ -53,7 +53,7 @@ def test_shown_precision(monkeypatch):
     committed = "claim,value,verdict\nfig4,0.847,holds\nkeys,5,\nsd,1.2e-05,\n"
     assert precision.same(committed, committed.replace("0.847", "0.848").replace("1.2e-05", "1.3e-05"))
     for changed in (committed.replace("0.847", "0.849"), committed.replace("holds", "fails"),
-                    committed.replace("5", "6"), committed.replace("1.2e-05", "1.4e-05")):
+                    committed.replace("keys,5,", "keys,6,"), committed.replace("1.2e-05", "1.4e-05")):
         assert not precision.same(committed, changed)
     monkeypatch.delenv("VLMM_SHOWN_PRECISION")
     if precision.exact():

@@ -24,6 +24,9 @@ if [ ! -x "$SYSROOT/usr/bin/python3" ]; then
         "$SYSROOT" http://deb.debian.org/debian
 fi
 cp /etc/resolv.conf "$SYSROOT/etc/resolv.conf"
+# /proc and the host's /dev are mounted into the root file system while it runs, and unmounted whatever happens,
+# so that removing $SYSROOT afterwards can never reach the host's devices.
+trap 'umount "$SYSROOT/dev" 2>/dev/null || true; umount "$SYSROOT/proc" 2>/dev/null || true' EXIT
 mountpoint -q "$SYSROOT/proc" || mount -t proc proc "$SYSROOT/proc"
 mountpoint -q "$SYSROOT/dev" || mount --bind /dev "$SYSROOT/dev"
 

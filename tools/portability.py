@@ -3,9 +3,10 @@
 Another machine differs from this one in the kernels its CPU gets: OpenBLAS
 picks a kernel per CPU (``OPENBLAS_CORETYPE``), numpy dispatches SIMD paths per
 CPU (``NPY_DISABLE_CPU_FEATURES``), numba compiles for the host
-(``NUMBA_CPU_NAME``), OpenCV dispatches per CPU (``OPENCV_CPU_DISABLE``) and
+(``NUMBA_CPU_NAME``), OpenCV dispatches per CPU (``OPENCV_CPU_DISABLE``),
 glibc's libm picks FMA variants of exp, log, pow, sin and cos
-(``GLIBC_TUNABLES``). Each of those can be set to what another machine would
+(``GLIBC_TUNABLES``) and Mesa's llvmpipe, which renders pyvista's figures,
+compiles for the CPU's vector width (``LP_NATIVE_VECTOR_WIDTH``). Each of those can be set to what another machine would
 get, so one machine can imitate several.
 
 ``python tools/portability.py check`` (``make portability``; CI runs it after
@@ -38,7 +39,7 @@ BEFORE = "a390ca7"
 # Every dispatched OpenCV feature above SSE3 (names as cv2.getCPUFeaturesLine() spells them).
 OPENCV_OFF = "AVX2,FMA3,AVX,FP16,SSE4.2,SSE4.1,POPCNT"
 NUMPY_OFF = "X86_V3 X86_V4 AVX512_ICL AVX512_SPR"  # numpy's baseline (x86-64-v2) only
-LIBM_OFF = "glibc.cpu.hwcaps=-AVX2,-FMA"          # glibc's non-FMA exp, log, pow, sin, cos
+LIBM_OFF = "glibc.cpu.hwcaps=-AVX2,-FMA"          # glibc's non-FMA exp, log, pow, sin, cos (glibc >= 2.33's names)
 
 
 def blas_kernel():
@@ -51,10 +52,13 @@ def blas_kernel():
 def imitations():
     """Name -> environment of each imitated difference, and "another machine": all of them at once.
 
-    The OpenBLAS kernels are two that this machine does not pick itself.
+    The OpenBLAS kernels are two that this machine does not pick itself and can run (Sandybridge needs AVX;
+    Prescott, SSE3, runs on every x86-64 CPU).
     """
     host = blas_kernel().lower()
-    kernels = [k for k in ("Sandybridge", "Prescott", "Haswell") if k.lower() != host][:2]
+    flags = set(Path("/proc/cpuinfo").read_text().split()) if Path("/proc/cpuinfo").exists() else set()
+    kernels = [k for k, needs in (("Sandybridge", "avx"), ("Prescott", "sse3"), ("Nehalem", "sse4_2"))
+               if k.lower() != host and (needs in flags or needs == "sse3")][:2]
     out = {"this machine": {}}
     for k in kernels:
         out[f"OpenBLAS {k}"] = {"OPENBLAS_CORETYPE": k}
@@ -62,6 +66,7 @@ def imitations():
     out["numba generic target"] = {"NUMBA_CPU_NAME": "generic"}
     out["OpenCV baseline SIMD"] = {"OPENCV_CPU_DISABLE": OPENCV_OFF}
     out["libm without FMA"] = {"GLIBC_TUNABLES": LIBM_OFF}
+    out["Mesa llvmpipe 128-bit vectors"] = {"LP_NATIVE_VECTOR_WIDTH": "128"}   # pyvista's off-screen renderer
     out["another machine"] = {k: v for env in list(out.values())[2:] for k, v in env.items()}
     out["another machine"]["OPENBLAS_CORETYPE"] = kernels[0]
     return out
@@ -71,8 +76,8 @@ def environment(tree, extra, scratch):
     """The environment of a run in ``tree``: its own code first on the path, fresh caches, and ``extra``."""
     env = dict(os.environ)
     # The project's own pin (NPY_DISABLE_CPU_FEATURES, set by the Makefile) stays unless ``extra`` changes it.
-    for k in ("OPENBLAS_CORETYPE", "NUMBA_CPU_NAME", "OPENCV_CPU_DISABLE", "GLIBC_TUNABLES", "VLMM_FIGURES",
-              "VLMM_REGENERATED"):
+    for k in ("OPENBLAS_CORETYPE", "NUMBA_CPU_NAME", "OPENCV_CPU_DISABLE", "GLIBC_TUNABLES", "LP_NATIVE_VECTOR_WIDTH",
+              "VLMM_FIGURES", "VLMM_REGENERATED"):
         env.pop(k, None)
     cache = scratch / "cache"
     if not cache.exists():
@@ -96,12 +101,40 @@ def run(cmd, tree, env, log):
 
 # ---- check ---------------------------------------------------------------------------------------------
 
+CONFIRM = r"""
+import json, os
+import numpy, threadpoolctl, cv2, numba
+from numpy._core._multiarray_umath import __cpu_features__ as features
+print(json.dumps(dict(kernel=threadpoolctl.threadpool_info()[0].get("architecture", ""),
+                      numpy_avx2=bool(features.get("X86_V3", features.get("AVX2"))), opencv_avx2=cv2.checkHardwareSupport(11),
+                      numba_cpu=numba.config.CPU_NAME or "")))
+"""
+
+
+def confirm(env, extra):
+    """Fail unless the imitation is in force in a fresh process: a setting the libraries ignore tests nothing."""
+    seen = json.loads(subprocess.run([str(PYTHON), "-c", CONFIRM], env=env, capture_output=True, text=True,
+                                     check=True).stdout)
+    wrong = []
+    if "OPENBLAS_CORETYPE" in extra and seen["kernel"].lower() != extra["OPENBLAS_CORETYPE"].lower():
+        wrong.append(f"OpenBLAS runs {seen['kernel']}, not {extra['OPENBLAS_CORETYPE']}")
+    if "NPY_DISABLE_CPU_FEATURES" in extra and seen["numpy_avx2"]:
+        wrong.append("numpy still dispatches AVX2")
+    if "OPENCV_CPU_DISABLE" in extra and seen["opencv_avx2"]:
+        wrong.append("OpenCV still uses AVX2")
+    if "NUMBA_CPU_NAME" in extra and seen["numba_cpu"] != extra["NUMBA_CPU_NAME"]:
+        wrong.append(f"numba compiles for {seen['numba_cpu'] or 'the host'}")
+    if wrong:
+        raise SystemExit("the imitation is not in force: " + "; ".join(wrong))
+    print("  in force:", ", ".join(f"{k} {v}" for k, v in seen.items()))
+
 def check(scratch):
     """Imitate another machine; the committed numbers must come out."""
     env_of = imitations()
     extra = env_of["another machine"]
     print("portability check, imitating another machine:", " ".join(f"{k}={v!r}" for k, v in extra.items()))
     env = environment(ROOT, extra, scratch)
+    confirm(env, extra)
     regen = scratch / "figures"
     regen.mkdir(parents=True, exist_ok=True)
     pytest = [PYTHON, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
@@ -139,7 +172,7 @@ def old_study(commit, env, scratch, log):
     import pandas as pd
     tree = scratch / f"tree-{commit}"
     if not tree.exists():
-        subprocess.run(["git", "worktree", "add", "-q", "--detach", str(tree), commit], cwd=ROOT, check=True)
+        subprocess.run(["git", "worktree", "add", "-q", "-f", "--detach", str(tree), commit], cwd=ROOT, check=True)
     figures = scratch / f"figures-{commit}-{len(list(scratch.glob(f'figures-{commit}-*')))}"
     figures.mkdir()
     run([PYTHON, "-m", "vlmm.claims"], tree, {**env, "PYTHONPATH": str(tree), "VLMM_FIGURES": str(figures)}, log)
@@ -152,6 +185,11 @@ STAGES = r"""
 import hashlib, json, sys
 import numpy as np
 from vlmm import claims
+try:
+    from vlmm._ties import argmax as _argmax                      # the pipeline's own tie rule, where it has one
+except ImportError:
+    _argmax = np.argmax
+choose = lambda posterior: _argmax(posterior, axis=1)
 name, r = sys.argv[1], int(sys.argv[2])
 ds, protos = claims._data(name, r, 1.0, *(["perturb"] if len(sys.argv) > 3 else []))
 digest = lambda a: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
@@ -168,7 +206,7 @@ for variant in claims.VARIANTS:
                                     for (i, j), a in m.atomic_behaviours_.items()}
     beliefs = [m.beliefs(s.C) for s in ds.test]
     out[f"{variant}: template positions ξ while predicting"] = digest(np.concatenate([b.position.ravel() for b in beliefs]))
-    out[f"{variant}: template chosen while predicting"] = digest(np.concatenate([b.posterior.argmax(1) for b in beliefs]))
+    out[f"{variant}: template chosen while predicting"] = digest(np.concatenate([choose(b.posterior) for b in beliefs]))
 print(json.dumps(out))
 """
 CONTINUOUS = ("features", "prototypes")
@@ -368,20 +406,37 @@ def describe(tree, path):
     return dict(bytes=f"{len(old)} -> {len(new)} bytes")
 
 
+def prepare(tree):
+    """Let another checkout share this one's .venv: a link to it, and build files older than its stamp
+    (so that make does not reinstall the package from that checkout), and the real recordings marked fetched."""
+    if tree == ROOT:
+        return
+    venv = tree / ".venv"
+    if not venv.exists():
+        venv.symlink_to(ROOT / ".venv")
+    stamp = (ROOT / ".venv" / ".installed").stat().st_mtime
+    for name in ("requirements.txt", "pyproject.toml"):
+        os.utime(tree / name, (stamp - 1, stamp - 1))
+    (tree / ".cache").mkdir(exist_ok=True)
+    (tree / ".cache" / ".fetched").touch()
+
+
 def measure_one(tree, name, extra, scratch, log):
     env = environment(tree, extra, scratch)
-    restore(tree)
     result = {"env": extra}
-    # The synthetic data, generated anew (what `make data` writes on that machine).
-    result["data_s"] = run([PYTHON, "-m", "vlmm.data", "--regenerate", "silhouette", "markers"], tree, env, log)
-    result["data"] = {p: describe(tree, p) for p in changed_files(tree)}
-    restore(tree)
-    # Every figure from the committed data (what `make figures` does on a fresh clone there).
-    for p in (Path(tree) / "vlmm").rglob("*.py"):
-        p.touch()
-    result["figures_s"] = run(["make", "--no-print-directory", "figures"], tree, env, log)
-    result["figures"] = {p: describe(tree, p) for p in changed_files(tree)}
-    restore(tree)
+    try:
+        restore(tree)
+        # The synthetic data, generated anew (what `make data` writes on that machine).
+        result["data_s"] = run([PYTHON, "-m", "vlmm.data", "--regenerate", "silhouette", "markers"], tree, env, log)
+        result["data"] = {p: describe(tree, p) for p in changed_files(tree)}
+        restore(tree)
+        # Every figure from the committed data (what `make figures` does on a fresh clone there): -W makes
+        # make take the library as changed without touching it.
+        result["figures_s"] = run(["make", "--no-print-directory", "-W", "vlmm/__init__.py", "figures"], tree, env,
+                                  log)
+        result["figures"] = {p: describe(tree, p) for p in changed_files(tree)}
+    finally:
+        restore(tree)
     return result
 
 
@@ -389,6 +444,7 @@ def measure(tree, names, scratch, out):
     if changed_files(tree):
         raise SystemExit(f"{tree} has uncommitted changes to {', '.join(changed_files(tree))}: measuring rebuilds "
                          "and restores the committed outputs, so commit or stash them first")
+    prepare(tree)
     env_of = imitations()
     names = names or list(env_of)
     log = scratch / "measure.log"
@@ -456,6 +512,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     scratch = ROOT / ".tmp" / "portability"
     shutil.rmtree(scratch, ignore_errors=True)
+    subprocess.run(["git", "worktree", "prune"], cwd=ROOT)         # a killed run's trees, removed just now
     scratch.mkdir(parents=True)
     if args.command == "check":
         check(scratch)

@@ -155,7 +155,10 @@ def typical_ratio(ratios, confidence=CONFIDENCE):
     [0.8963, 0.6792, 1.1827]
     """
     from scipy.stats import t
-    logs = np.log(np.asarray(ratios, float))
+    ratios = np.asarray(ratios, float)
+    if ratios.size == 0 or not np.all(np.isfinite(ratios) & (ratios > 0)):
+        raise ValueError(f"ratios must be positive and finite in every replicate, got {ratios.tolist()}")
+    logs = np.log(ratios)
     mean, n = float(logs.mean()), logs.size
     half = float(t.ppf(0.5 + confidence / 2, n - 1) * logs.std(ddof=1) / np.sqrt(n)) if n > 1 else float("inf")
     return float(np.exp(mean)), float(np.exp(mean - half)), float(np.exp(mean + half))

@@ -127,8 +127,9 @@ def _claims(rows, folder):
     for r in table.itertuples():
         rule = rule_of[(r.claim, r.dataset, r.variant)]
         if r.judged_by == "typical effect":
-            ours = (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}] (geometric mean, 95% CI; Wilcoxon p = "
-                    f"{r.p_value:.3f}); holds in {r.n_holding}/{r.n_replicates} replicates "
+            p = "p < 0.001" if r.p_value < 0.001 else f"p = {r.p_value:.3f}"
+            ours = (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}] (geometric mean, 95% CI; Wilcoxon {p}); "
+                    f"holds in {r.n_holding}/{r.n_replicates} replicates "
                     f"(95% CI {r.holding_low:.2f}–{r.holding_high:.2f})")
         else:
             ours = (f"holds in {r.n_holding}/{r.n_replicates} replicates (95% CI {r.ci_low:.2f}–{r.ci_high:.2f}); "

@@ -79,7 +79,8 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
         h.update(np.ascontiguousarray(seq.C, dtype=float).tobytes())
     # The kernels' settings too (tools/portability.py imitates other machines with them): the result does
     # not depend on them (``make portability``), but the cache promises only what was computed.
-    kernels = [os.environ.get(k, "") for k in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME")]
+    kernels = [os.environ.get(k, "") for k in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME",
+                                                "OPENCV_CPU_DISABLE", "GLIBC_TUNABLES")]
     h.update(repr((protos.n_prototypes, protos.lam, protos.window, s.seed if seed is None else seed, n_init,
                    numpy.__version__, scipy.__version__, sklearn.__version__, platform.machine(), kernels)).encode())
     for module in (prototypes, configuration):
