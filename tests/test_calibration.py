@@ -1,0 +1,86 @@
+"""The calibration of the synthetic performer (vlmm/calibration.py): its rule pinned, its reading, its staleness."""
+import hashlib
+import inspect
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from vlmm import calibration, paper
+from vlmm.paths import FIGURES
+
+#: The digest of the calibration rule (its constants and the functions that read the sweep). Changing the rule
+#: is a deliberate commit that updates this digest; it was pinned before the sweep was first run.
+DIGEST = "ef45c3389926a0f0"
+
+
+def _rule_text():
+    constants = (calibration.LEVELS, calibration.REPLICATES, calibration.DEFINITIONS, calibration.PRIMARY,
+                 calibration.BASES, calibration.BASE, calibration.DIGITS, calibration.BOOTSTRAP, calibration.SEED,
+                 calibration.CONFIDENCE, paper.PROTOTYPE_STATES, paper.EPSILON)
+    functions = (calibration.crossing, calibration._distance, calibration.levels, calibration._cube)
+    return repr(constants) + "".join(inspect.getsource(f) for f in functions)
+
+
+def test_the_rule_is_pinned():
+    assert hashlib.sha256(_rule_text().encode()).hexdigest()[:16] == DIGEST
+
+
+def test_crossing_interpolates_the_first_upward_crossing():
+    f = [[-1.0, -0.5, 0.5, -0.2, 1.0]]
+    # The first crossing from below (not the later one back down and up): half-way between 0.1 and 0.2.
+    assert calibration.crossing([0.0, 0.1, 0.2, 0.3, 0.4], f)[0] == pytest.approx(0.15)
+    assert calibration.crossing([0.0, 1.0], [[0.0, 1.0]])[0] == 0.0
+    assert calibration.crossing([0.0, 1.0], [[0.2, 1.0]])[0] == -np.inf
+    assert calibration.crossing([0.0, 1.0], [[-0.2, -0.1]])[0] == np.inf
+
+
+def _table(name="silhouette", factor=(1.0, 2.0, 4.0)):
+    """Counts that are the paper's times ``factor`` at levels 0, 0.5, 1 (every replicate alike)."""
+    rows = []
+    for v, k in zip((0.0, 0.5, 1.0), factor):
+        for r in range(3):
+            for N, n in paper.PROTOTYPE_STATES[name].items():
+                for definition in calibration.DEFINITIONS:
+                    for base in calibration.BASES:
+                        rows.append(dict(dataset=name, variability=v, replicate=r, base=base, N=N,
+                                         definition=definition, count=n * k))
+    return pd.DataFrame(rows)
+
+
+def test_levels_read_the_sweep_as_declared():
+    # The paper's counts at level 0 exactly: calibrated at 0.
+    out = calibration.levels(_table(factor=(1.0, 2.0, 4.0)), n_boot=50)
+    assert (out.level == 0.0).all() and (out.bracketed == "yes").all()
+    # Half the paper's at 0, twice at 0.5: log ratio -log 2 → +log 2, crossing half-way, at 0.25.
+    out = calibration.levels(_table(factor=(0.5, 2.0, 4.0)), n_boot=50)
+    assert out.level.to_numpy() == pytest.approx(0.25)
+    used = out[out.used == "yes"]
+    assert len(used) == 1 and used.definition.item() == calibration.PRIMARY and used.level_used.item() == 0.25
+    # Identical replicates: the bootstrap interval is the point.
+    assert (out.low == out.level).all() and (out.high == out.level).all()
+    # Above the paper's even at 0: not bracketed, below the grid.
+    out = calibration.levels(_table(factor=(1.5, 2.0, 4.0)), n_boot=50)
+    assert out.level.isna().all() and (out.bracketed == "below").all() and (out.n_censored == 50).all()
+
+
+def test_the_bootstrap_interval_covers_the_point_and_is_reproducible():
+    t = _table(factor=(0.5, 2.0, 4.0))
+    rng = np.random.default_rng(0)
+    t["count"] = t["count"] * np.exp(0.3 * rng.standard_normal(len(t)))
+    a, b = calibration.levels(t, n_boot=200), calibration.levels(t, n_boot=200)
+    pd.testing.assert_frame_equal(a, b)
+    assert ((a.low <= a.level) & (a.level <= a.high)).all() and (a.high > a.low).all()
+
+
+def test_the_committed_sweep_is_not_stale():
+    """Two of the committed fits are recomputed: a change to the generator, prototypes or VLMM shows here."""
+    committed = pd.read_csv(FIGURES / "calibration.csv")
+    assert sorted(set(committed.variability)) == list(calibration.LEVELS)
+    assert committed.groupby(["dataset", "variability"]).replicate.nunique().eq(calibration.REPLICATES).all()
+    for name, r, v in (("silhouette", 1, 0.3), ("markers", 2, 0.6)):
+        fresh = pd.DataFrame(calibration.counts(name, r, v))
+        old = committed[(committed.dataset == name) & (committed.replicate == r) & (committed.variability == v)]
+        assert fresh["count"].tolist() == old["count"].tolist(), "figures/calibration.csv is stale: run `make calibration`"
+    levels = pd.read_csv(FIGURES / "calibration_levels.csv")
+    pd.testing.assert_frame_equal(calibration.levels(committed), levels, check_dtype=False)
