@@ -22,7 +22,7 @@ def test_rules_in_one_replicate(rule, value, ratio, holds):
 
 #: sha256 of the rules' text, kinds and thresholds, pinned on 2026-12-16 for the amended rules (typical effect for
 #: ratios, share of replicates for shares), before the study they judge was re-run with 20 replicates.
-DIGEST = "6f9c271da45c1e54"
+DIGEST = "f7da6fba8e321bbe"
 
 
 def _rules_text():

@@ -262,8 +262,8 @@ def test_order_fractions():
     good = [[("A", 2.0), ("S", 4.0), ("B", 4.1), ("S", 1.0)]]
     got = order_fractions(good, routine)
     assert np.isnan(got.pop("restarts"))                           # no change off the routine to explain
-    assert got == dict(grammar=1.0, order=1.0, repetitions=1.0, grammar_with_restarts=1.0, n_changes=3,
-                       n_triples=2, n_complete=2, n_jumps=0)
+    assert got == dict(grammar=1.0, order=1.0, repetitions=1.0, grammar_with_restarts=1.0, grammar_in_routine=1.0,
+                       n_after_end=0, n_changes=3, n_triples=2, n_complete=2, n_jumps=0)
     bad = [[("A", 1.0), ("B", 3.0), ("A", 4.0), ("S", 2.0)]]
     got = order_fractions(bad, routine)
     assert (got["grammar"], got["repetitions"], got["n_changes"], got["n_complete"]) == (1 / 3, 0.5, 3, 2)
@@ -285,6 +285,21 @@ def test_order_fractions_count_jumps_and_restarts():
     assert got["restarts"] == 1 / 3 and got["grammar_with_restarts"] == 3 / 5
     # Triples judged: A S jump (no), A S jump (no); the jump is never a complete block.
     assert (got["n_triples"], got["order"], got["n_complete"]) == (2, 0.0, 4)
+
+
+def test_order_fractions_do_not_judge_what_follows_the_routine_s_end():
+    routine = [("A", 4), ("S", 4), ("B", 4), ("S", 4)]
+    # After B and S (the routine's final pair) the training sequences end: the change out of that S is not
+    # judged, whether it goes back to A (a restart) or on to B; the S after A is inside the routine.
+    seq = [("A", 4.0), ("S", 4.0), ("B", 4.0), ("S", 4.0), ("B", 4.0), ("S", 4.0), ("A", 4.0), ("A", 1.0)]
+    got = order_fractions([seq], routine)
+    # Changes: A→S, S→B, B→S (in), S→B (after the end, grammatical), B→S (in), S→A (after the end), A→A (in,
+    # not the routine's).
+    assert (got["n_changes"], got["n_after_end"]) == (7, 2)
+    assert got["grammar"] == 5 / 7 and got["grammar_in_routine"] == 4 / 5
+    # A jump right after the final block is a change after the end too.
+    got = order_fractions([[("A", 4.0), ("B", 4.0), ("S", 4.0), (JUMP, 0.0)]], routine)
+    assert (got["n_changes"], got["n_after_end"], got["grammar_in_routine"]) == (3, 1, 0.5)
 
 
 def test_structured_prediction_runs_and_refuses_bad_input(fitted):

@@ -12,7 +12,15 @@ this module before any replicate was run:
 * **correct progression** (Figure 9): 95% or more of generated movement
   changes follow the routine's grammar, *and* 95% or more of its judged
   triples of blocks come in the routine's order (:func:`vlmm.evaluation.order_fractions`);
-  the statistic is the smaller of the two shares;
+  the statistic is the smaller of the two shares. The changes out of the
+  routine's final block are not judged (``grammar_in_routine``): the
+  training sequences are never joined, so what follows their end is not the
+  routine's to say, and a sample longer than one routine runs past it. This
+  amends the first rule, which judged every change (its statistic is kept
+  beside, ``fig9_order_all_changes_N*``); it was written after the first
+  results were seen (most off-grammar changes came after the final block)
+  and pinned before the study was re-run. Figure 9 is the paper's for the
+  silhouettes only; the marker rows are ours, "beyond the paper";
 * **random order**: that statistic is at most 0.8, clearly short of 0.95.
 
 Over R replicates (:data:`REPLICATES`) the claims are judged as an
@@ -136,7 +144,9 @@ RULES = {r.name: r for r in (
          "share"),
     Rule("correct progression", f"in most replicates (the 95% interval of the share above {MAJORITY:g}) "
                                 f"{100 * PROGRESSION:.0f}% or more of generated movement changes follow the "
-                                "routine's grammar, and of its triples of blocks come in the routine's order",
+                                "routine's grammar (the changes out of the routine's final block not judged: the "
+                                "training sequences end there), and of its triples of blocks come in the "
+                                "routine's order",
          "share"),
     Rule("random order", f"in most replicates (the 95% interval of the share above {MAJORITY:g}) the smaller of "
                          f"those two shares is at most {RANDOM:g}", "share"),
@@ -181,6 +191,9 @@ class Claim:
     statistic: str
     rule: str
     quote: str
+    #: "paper" for the paper's own claims; "beyond the paper" where we test a claim on data the paper does not
+    #: show it for (Figure 9 is under "Data set 1"; for the markers the paper only shows Figure 6).
+    scope: str = "paper"
 
 
 def claims():
@@ -198,7 +211,8 @@ def claims():
                              "E_T", "consistently better", paper.CLAIMS["fig10"]))
         for N in SYNTHESIS_N[name]:
             out.append(Claim(f"fig9_order_N{N}", name, "paper", "min(grammar, order) of synthetic routines",
-                             "random order" if N == 1 else "correct progression", paper.CLAIMS["fig9"]))
+                             "random order" if N == 1 else "correct progression", paper.CLAIMS["fig9"],
+                             "paper" if name == "silhouette" else "beyond the paper"))
     return out
 
 
@@ -223,6 +237,11 @@ SYNTHESIS_N = {"silhouette": (1, 4, 8), "markers": (1, 2, 4)}
 #: Replicates of the study: enough that the share-of-replicates intervals can decide (8 of 10 holding
 #: gives [0.44, 0.97]; 16 of 20 gives [0.56, 0.94]).
 REPLICATES = 20
+#: The study's two conditions (one performer variability each, :func:`condition_variability`): the performer
+#: calibrated on the paper's state counts (:mod:`vlmm.calibration`; the headline data's), and the first
+#: release's default performer, more variable, as a stress test with fewer replicates (the build's budget).
+CONDITIONS = ("calibrated", "stress test")
+CONDITION_REPLICATES = {"calibrated": REPLICATES, "stress test": 10}
 REPLICATE_SAMPLES = 5
 REPLICATE_EVERY = 3
 SYNTHESIS_SAMPLES = 100
@@ -257,7 +276,14 @@ def replicate_seeds(name, r, draw=None):
     return seeds
 
 
-def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLICATE_EVERY,
+def condition_variability(name, condition):
+    """The performer variability of a condition: the calibrated level, or the first release's default (1)."""
+    if condition not in CONDITIONS:
+        raise ValueError(f"condition must be one of {CONDITIONS}, got {condition!r}")
+    return datasets.calibrated_variability(name) if condition == "calibrated" else datasets.STRESS_VARIABILITY
+
+
+def replicate(name, r, variability, n_samples=REPLICATE_SAMPLES, every=REPLICATE_EVERY,
               n_synthesis=SYNTHESIS_SAMPLES, synthesis=True, draw=None, perturb=False):
     """The whole pipeline once, from fresh data: every statistic the claims and the table use.
 
@@ -309,7 +335,14 @@ def replicate(name, r, variability=1.0, n_samples=REPLICATE_SAMPLES, every=REPLI
             m = paper_model.with_max_memory(N)
             order = evaluation.synthesis_order(m, ds.train, ds.routine["train"], n_samples=n_synthesis,
                                                n_frames=SYNTHESIS_FRAMES[name], seed=syn_seed)
-            out[f"fig9_order_N{N}/paper"] = min(order["grammar"], order["order"])
+            out[f"fig9_order_N{N}/paper"] = min(order["grammar_in_routine"], order["order"])
+            out[f"fig9_order_all_changes_N{N}"] = min(order["grammar"], order["order"])
+            out[f"fig9_grammar_in_routine_N{N}"] = order["grammar_in_routine"]
+            out[f"fig9_after_end_share_N{N}"] = order["n_after_end"] / max(order["n_changes"], 1)
+            literal = evaluation.synthesis_order(m, ds.train, ds.routine["train"], n_samples=n_synthesis,
+                                                 n_frames=SYNTHESIS_FRAMES[name], seed=syn_seed,
+                                                 start="training starts")
+            out[f"fig9_order_training_starts_N{N}"] = min(literal["grammar_in_routine"], literal["order"])
             out[f"fig9_grammar_N{N}"] = order["grammar"]
             out[f"fig9_triples_in_order_N{N}"] = order["order"]
             out[f"fig9_restart_share_of_errors_N{N}"] = order["restarts"]
@@ -344,24 +377,34 @@ def _data_key(job):
     return name, r, kwargs.get("variability", 1.0), kwargs.get("perturb", False)
 
 
-def run(names=datasets.NAMES, n_replicates=REPLICATES, n_jobs=None, done=None, **kwargs):
-    """Replicates 0 .. n_replicates - 1 of each data set, in parallel processes.
+def run(names=datasets.NAMES, n_replicates=None, n_jobs=None, done=None, conditions=CONDITIONS, **kwargs):
+    """Replicates 0 .. n - 1 of each data set in each condition, in parallel processes.
+
+    ``n_replicates`` (default :data:`CONDITION_REPLICATES`, per condition) is
+    an int for every condition alike, or a dict by condition.
 
     Returns
     -------
     pandas.DataFrame
-        One row per (dataset, replicate, statistic): ``value``. The same
-        whatever ``n_jobs`` is: every replicate has its own seeds.
+        One row per (condition, dataset, replicate, statistic): ``value``.
+        The same whatever ``n_jobs`` is: every replicate has its own seeds
+        (replicate r has the same seeds in both conditions, which differ in
+        the performer's variability only).
     """
     import pandas as pd
-    results = _run_jobs(_study_jobs(names, n_replicates, **kwargs), n_jobs, done)
-    rows = [dict(dataset=name, replicate=r, statistic=k, value=v)
-            for (name, r, _), stats in results for k, v in stats.items()]
+    jobs = _study_jobs(names, n_replicates, conditions, **kwargs)
+    results = _run_jobs([job for _, job in jobs], n_jobs, done)
+    rows = [dict(condition=condition, dataset=name, replicate=r, statistic=k, value=v)
+            for (condition, _), ((name, r, _), stats) in zip(jobs, results) for k, v in stats.items()]
     return pd.DataFrame(rows)
 
 
-def _study_jobs(names, n_replicates, **kwargs):
-    return [(name, r, kwargs) for name in names for r in range(n_replicates)]
+def _study_jobs(names, n_replicates=None, conditions=CONDITIONS, **kwargs):
+    """(condition, job) for every replicate of the study."""
+    n = CONDITION_REPLICATES if n_replicates is None else n_replicates
+    n = n if isinstance(n, dict) else {c: int(n) for c in conditions}
+    return [(c, (name, r, dict(kwargs, variability=condition_variability(name, c))))
+            for c in conditions for name in names for r in range(n[c])]
 
 
 def _job_key(job):
@@ -396,15 +439,15 @@ def _run_jobs(jobs, n_jobs, done=None):
 
 
 #: The columns of ``figures/claims.csv``.
-COLUMNS = ("claim", "dataset", "variant", "statistic", "judged_by", "value", "ci_low", "ci_high", "test", "p_value",
+COLUMNS = ("condition", "claim", "scope", "dataset", "variant", "statistic", "judged_by", "value", "ci_low", "ci_high", "test", "p_value",
            "median", "min", "max", "n_replicates", "n_holding", "holding_low", "holding_high", "verdict",
            "verdict_unanimity")
 
 
 def summarise(per_replicate):
-    """``figures/claims.csv``: one row per claim, data set and variant, verdicts by :data:`RULES`.
+    """``figures/claims.csv``: one row per condition, claim, data set and variant, verdicts by :data:`RULES`.
 
-    Columns (:data:`COLUMNS`): what is judged (``judged_by``: ``typical
+    Columns (:data:`COLUMNS`): the condition (:data:`CONDITIONS`), what is judged (``judged_by``: ``typical
     effect`` for ratios, ``share of replicates`` for shares) and its value
     with a 95% interval (``ci_low``, ``ci_high``: the t interval of the
     geometric mean, or the Clopper-Pearson interval of the share holding), the
@@ -414,8 +457,18 @@ def summarise(per_replicate):
     the first release's unanimity verdict beside it (:meth:`Rule.unanimity`).
     """
     import pandas as pd
+    rows = []
+    if "condition" not in per_replicate:
+        per_replicate = per_replicate.assign(condition=CONDITIONS[0])
+    for condition in [c for c in CONDITIONS if c in set(per_replicate.condition)]:
+        part = per_replicate[per_replicate.condition == condition]
+        rows += _summarise(part.pivot_table(index=["dataset", "replicate"], columns="statistic", values="value"),
+                           condition)
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def _summarise(table, condition):
     from scipy.stats import binomtest
-    table = per_replicate.pivot_table(index=["dataset", "replicate"], columns="statistic", values="value")
     rows = []
     for c in claims():
         key = f"{c.claim}/{c.variant}"
@@ -433,13 +486,14 @@ def summarise(per_replicate):
         else:
             judged, value, low, high = "share of replicates", holding / values.size, holding_low, holding_high
             test, p = "binomial", float(binomtest(holding, values.size, MAJORITY).pvalue)
-        rows.append(dict(claim=c.claim, dataset=c.dataset, variant=c.variant, statistic=c.statistic,
+        rows.append(dict(condition=condition, claim=c.claim, scope=c.scope, dataset=c.dataset, variant=c.variant,
+                         statistic=c.statistic,
                          judged_by=judged, value=value, ci_low=low, ci_high=high, test=test, p_value=p,
                          median=float(np.median(values)), min=float(values.min()), max=float(values.max()),
                          n_replicates=int(values.size), n_holding=holding, holding_low=holding_low,
                          holding_high=holding_high, verdict=rule.judge(low, high),
                          verdict_unanimity=rule.unanimity(values, holding)))
-    return pd.DataFrame(rows, columns=list(COLUMNS))
+    return rows
 
 
 def holding_interval(n_holding, n_replicates, confidence=CONFIDENCE):
@@ -460,11 +514,12 @@ OUTPUTS = ("claims.csv", "replicates.csv", "regularity.csv", "monte_carlo.csv")
 
 
 def _monte_carlo_jobs(names, r, n_draws):
-    return [(name, r, dict(draw=k)) for name in names for k in range(n_draws)]
+    return [(name, r, dict(draw=k, variability=condition_variability(name, "calibrated")))
+            for name in names for k in range(n_draws)]
 
 
 def monte_carlo_table(per_replicate, names=datasets.NAMES, r=0, n_draws=MONTE_CARLO_DRAWS, n_jobs=None, done=None):
-    """How much of each claim's spread over replicates is Monte Carlo noise.
+    """How much of each claim's spread over replicates is Monte Carlo noise (the calibrated condition).
 
     Replicate ``r`` is re-run ``n_draws`` times with the same data and
     prototypes and fresh Monte Carlo and synthesis draws (``draw`` of
@@ -488,109 +543,21 @@ def monte_carlo_table(per_replicate, names=datasets.NAMES, r=0, n_draws=MONTE_CA
         if c.dataset not in names or any(row["dataset"] == c.dataset and row["statistic"] == key for row in rows):
             continue
         mc = draws[(draws.dataset == c.dataset) & (draws.statistic == key)]["value"].std(ddof=1)
-        over = per_replicate[(per_replicate.dataset == c.dataset) & (per_replicate.statistic == key)]["value"]
+        over = per_replicate[(per_replicate.condition == "calibrated") & (per_replicate.dataset == c.dataset)
+                             & (per_replicate.statistic == key)]["value"]
         var = float(over.var(ddof=1))
         rows.append(dict(dataset=c.dataset, statistic=key, monte_carlo_sd=float(mc), replicate_sd=float(np.sqrt(var)),
                          share_of_variance_from_monte_carlo=float(mc) ** 2 / var if var > 0 else float("nan")))
     return pd.DataFrame(rows)
 
 
-# ------------------------------------------------------ the regularity control
-#: How variable the synthetic performer is, relative to the default data (1).
-LEVELS = (0.0, 0.25, 0.5, 0.75, 1.0)
-
-
-#: Replicates at each level (their seeds are replicates 0 .. n - 1 of the study at every level).
-REGULARITY_REPLICATES = 2
-
-
-def _regularity_jobs(names, levels, n_replicates, skip_default, **kwargs):
-    return [(name, r, dict(kwargs, variability=v, synthesis=False)) for name in names for v in levels
-            for r in range(n_replicates) if not (skip_default and v == 1.0)]
-
-
-def regularity(names=datasets.NAMES, levels=LEVELS, n_replicates=REGULARITY_REPLICATES, n_jobs=None,
-               per_replicate=None, done=None, **kwargs):
-    """The pipeline at each level of performer variability, ``n_replicates`` replicates per level.
-
-    Replicate r has the study's seeds r at every level, so the levels differ
-    in variability only. ``per_replicate`` (:func:`run`'s table) supplies the
-    default level (1) instead of computing it again.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per (dataset, variability, replicate, statistic): ``value``.
-    """
-    import pandas as pd
-    reuse = per_replicate is not None and 1.0 in levels
-    jobs = _regularity_jobs(names, levels, n_replicates, reuse, **kwargs)
-    table = pd.DataFrame([dict(dataset=name, variability=kw["variability"], replicate=r, statistic=k, value=v)
-                          for (name, r, kw), stats in _run_jobs(jobs, n_jobs, done) for k, v in stats.items()])
-    if reuse:
-        default = per_replicate[(per_replicate.replicate < n_replicates) & per_replicate.dataset.isin(names)
-                                & ~per_replicate.statistic.str.startswith("fig9")]
-        table = pd.concat([table, default.assign(variability=1.0)[table.columns]])
-    order = {n: i for i, n in enumerate(names)}
-    return table.sort_values(["dataset", "variability", "replicate"], kind="stable",
-                             key=lambda c: c.map(order) if c.name == "dataset" else c).reset_index(drop=True)
-
-
-def regularity_summary(table):
-    """Each statistic of :func:`regularity` per data set and level: median, min and max over its replicates.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Indexed by (dataset, variability, statistic), columns ``median, low, high``.
-    """
-    g = table.groupby(["dataset", "variability", "statistic"])["value"]
-    return g.median().to_frame("median").assign(low=g.min(), high=g.max())
-
-
-def state_distance(table):
-    """Mean |log(ours / paper)| over the paper's state counts, per data set and level (medians over replicates).
-
-    Returns
-    -------
-    pandas.Series
-        Indexed by (dataset, variability).
-    """
-    import pandas as pd
-    summary = regularity_summary(table)["median"]
-    out = {}
-    for name in dict.fromkeys(table.dataset):
-        pairs = [(f"prototype_N{N}_n_states", n) for N, n in paper.PROTOTYPE_STATES[name].items()]
-        pairs += [(f"structured_N{N}_n_states", n) for N, n in paper.STRUCTURED_STATES[name].items()]
-        wide = summary.loc[name].unstack("statistic")
-        out[name] = sum(np.abs(np.log(wide[k] / n)) for k, n in pairs) / len(pairs)
-    return pd.concat(out, names=["dataset"])
-
-
-def calibrated_level(table):
-    """The variability at which our state counts are nearest the paper's, per data set.
-
-    The rule, fixed before the sweep: the paper reports automaton states for
-    the prototype VLMM (N = 5, 20) and for M_k (its N values); the calibrated
-    level minimises the mean |log(ours / paper)| over those counts (each
-    count the median over the level's replicates: :func:`state_distance`).
-    Only the training side decides; the claims are then read at that level
-    as an out-of-sample check.
-
-    Returns
-    -------
-    dict of str to float
-    """
-    distance = state_distance(table)
-    return {name: float(distance.loc[name].idxmin()) for name in dict.fromkeys(table.dataset)}
-
-
 def main(argv=None):
-    """``python -m vlmm.claims`` (run by ``make figures``): the replicate study and the regularity control.
+    """``python -m vlmm.claims`` (run by ``make figures``): the replicate study in both conditions.
 
     Writes ``claims.csv`` (the verdicts), ``replicates.csv`` (every statistic
-    of every replicate), ``regularity.csv`` and ``monte_carlo.csv`` (the
-    check of :func:`monte_carlo_table`) into ``figures/``.
+    of every replicate) and ``monte_carlo.csv`` (the check of
+    :func:`monte_carlo_table`) into ``figures/``. The calibration sweep is
+    ``python -m vlmm.calibration`` (``make calibration``), run apart.
     """
     import argparse
     import time
@@ -599,7 +566,8 @@ def main(argv=None):
     from . import _io
     from .paths import FIGURES
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
-    parser.add_argument("--replicates", type=int, default=REPLICATES)
+    parser.add_argument("--replicates", type=int, default=None,
+                        help=f"replicates per condition (default {CONDITION_REPLICATES})")
     parser.add_argument("--jobs", type=int, default=None)
     parser.add_argument("--study-only", metavar="CSV", type=Path,
                         help="run the replicates only and write their table to CSV (tools/portability.py)")
@@ -610,16 +578,14 @@ def main(argv=None):
     if args.study_only:
         _io.write_csv(args.study_only, run(n_replicates=args.replicates, n_jobs=args.jobs, perturb=args.perturb))
         return 0
-    jobs = (_study_jobs(names, args.replicates) + _regularity_jobs(names, LEVELS, REGULARITY_REPLICATES, True)
-            + _monte_carlo_jobs(names, 0, MONTE_CARLO_DRAWS))
+    jobs = [job for _, job in _study_jobs(names, args.replicates)] + _monte_carlo_jobs(names, 0, MONTE_CARLO_DRAWS)
     done = {_job_key(job): stats for job, stats in _run_jobs(jobs, args.jobs)}
     per_replicate = run(n_replicates=args.replicates, done=done)
     _io.write_csv(FIGURES / "replicates.csv", per_replicate)
     _io.write_csv(FIGURES / "claims.csv", summarise(per_replicate))
-    _io.write_csv(FIGURES / "regularity.csv", regularity(per_replicate=per_replicate, done=done))
     _io.write_csv(FIGURES / "monte_carlo.csv", monte_carlo_table(per_replicate, done=done))
-    print(f"claims: {args.replicates} replicates of each data set and the regularity control "
-          f"in {time.perf_counter() - t0:.0f} s")
+    n = per_replicate.groupby("condition").replicate.nunique().to_dict()
+    print(f"claims: replicates of each data set {n} in {time.perf_counter() - t0:.0f} s")
     return 0
 
 

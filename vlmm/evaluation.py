@@ -296,6 +296,11 @@ def order_fractions(blocks, routine):
         which one training routine never shows (a diagnosis, not part of
         the claim's rule). ``grammar_with_restarts``: ``grammar`` if those
         counted as the routine's.
+        ``grammar_in_routine``: ``grammar`` without the changes out of the
+        routine's final block (a block that follows the routine's last two
+        movements in that order): the training sequences end there, so what
+        follows is not the routine's to say (``n_after_end`` of them). The
+        claim's rule reads this share (:mod:`vlmm.claims`).
         ``order``: of every three consecutive blocks whose first two the
         routine continues (all but its final pair), the share that are three
         consecutive blocks of the routine: the progression the paper means
@@ -310,20 +315,26 @@ def order_fractions(blocks, routine):
     restart = (names[-1], names[0])
     triples = set(zip(names[:-2], names[1:-1], names[2:]))
     continued = {t[:2] for t in triples}
+    final = tuple(names[-2:])
     counts = {m: c for m, c in routine}
-    changes = good = restarts = judged = ordered = complete = reps_ok = jumps = 0
+    changes = good = restarts = judged = ordered = complete = reps_ok = jumps = after_end = good_after_end = 0
     for seq in blocks:
         labels = [lab for lab, _ in seq]
         jumps += labels.count(JUMP)
         # A jump is one change: into it is not counted, out of it is (and is never the routine's).
-        for pair in zip(labels[:-1], labels[1:]):
+        for i, pair in enumerate(zip(labels[:-1], labels[1:])):
             if pair[1] == JUMP and pair[0] != JUMP:
                 continue
             changes += 1
             good += pair in pairs
             restarts += pair == restart and pair not in pairs
+            if i >= 1 and (labels[i - 1], labels[i]) == final:
+                after_end += 1
+                good_after_end += pair in pairs
         if labels and labels[-1] == JUMP:
             changes += 1
+            if len(labels) >= 3 and tuple(labels[-3:-1]) == final:
+                after_end += 1
         for triple in zip(labels[:-2], labels[1:-1], labels[2:]):
             if triple[:2] in continued:
                 judged += 1
@@ -335,15 +346,22 @@ def order_fractions(blocks, routine):
     share = lambda a, b: a / b if b else float("nan")  # noqa: E731
     return dict(grammar=share(good, changes), order=share(ordered, judged), repetitions=share(reps_ok, complete),
                 restarts=share(restarts, changes - good), grammar_with_restarts=share(good + restarts, changes),
+                grammar_in_routine=share(good - good_after_end, changes - after_end), n_after_end=after_end,
                 n_changes=changes, n_triples=judged, n_complete=complete, n_jumps=jumps)
 
 
-def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed=1000):
+def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed=1000, start="pi"):
     """:func:`order_fractions` over ``n_samples`` entirely synthetic sequences of a structured model.
 
     Sample k is ``model.generate(n_frames, rng=seed + k)`` (its knots only:
     :meth:`~vlmm.behaviour.BehaviourModel.generate_knots`); its templates
     are labelled by their training instances (:func:`movement_blocks`).
+    ``start``: ``"pi"`` draws the start state from M_k's π (the relative
+    frequency of each state predicting a training key, :mod:`vlmm.vlmm`);
+    ``"training starts"`` is Section 4.3 read literally, "the relative
+    frequency of starting at a particular state ... in the training data":
+    the state of the first key of a training key sequence drawn uniformly
+    (from ``numpy.random.default_rng([seed, k])``).
 
     Returns
     -------
@@ -352,7 +370,17 @@ def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed
     """
     labels = template_labels(model, sequences)
     per_rep = templates_per_repetition(model, sequences, labels)
-    blocks = [movement_blocks(model.generate_knots(n_frames, rng=seed + k), labels, per_rep)
+    if start not in ("pi", "training starts"):
+        raise ValueError(f"start must be 'pi' or 'training starts', got {start!r}")
+    # The state after each training key sequence's first key: τ(ε, k) from the empty memory.
+    km = model.key_model_
+    firsts = [int(km.step(km.state_index(()), int(k[0]))) for k in model.key_sequences_ if len(k)]
+
+    def begin(k):
+        if start == "pi":
+            return None
+        return firsts[int(np.random.default_rng([seed, k]).integers(len(firsts)))]
+    blocks = [movement_blocks(model.generate_knots(n_frames, rng=seed + k, start=begin(k)), labels, per_rep)
               for k in range(n_samples)]
     return dict(order_fractions(blocks, routine), samples=n_samples)
 

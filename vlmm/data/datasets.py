@@ -59,11 +59,35 @@ ROUTINES = {
 SILHOUETTE_SCALE = 256.0  # pixels mapped onto [0, 1]: the figure is within 128 px of its centre
 PARAMS = {
     "silhouette": dict(seed=2001, train_repeats=4, test_repeats=3, train_frames=1000,
-                       fps=sil.FPS, n_control=32, scale=SILHOUETTE_SCALE, example_frames=[40, 300, 570, 330],
-                       variability=1.0),
+                       fps=sil.FPS, n_control=32, scale=SILHOUETTE_SCALE, example_frames=[40, 300, 570, 330]),
     "markers": dict(seed=1997, n_train=8, n_test=2, fps=mk.FPS, scale=mk.SCALE, noise_mm=3.0,
-                    gap_rate=0.08, gap_frames=[3, 15], variability=1.0),
+                    gap_rate=0.08, gap_frames=[3, 15]),
 }
+#: The variability of the first release's performer: the replicate study's stress test.
+STRESS_VARIABILITY = 1.0
+
+
+def calibrated_variability(name, folder=None):
+    """The headline performer's variability: the level calibrated on the paper's state counts.
+
+    Read from ``figures/calibration_levels.csv`` (``make calibration``,
+    :mod:`vlmm.calibration`), so the committed data follow the committed
+    calibration and no level is typed in by hand.
+    """
+    import csv
+    path = Path(paths.COMMITTED_FIGURES if folder is None else folder) / "calibration_levels.csv"
+    if not path.exists():
+        raise ValueError(f"{path} is missing: run `make calibration` (the synthetic performer's variability)")
+    with open(path, newline="") as f:
+        used = [r for r in csv.DictReader(f) if r["dataset"] == name and r["used"] == "yes"]
+    if len(used) != 1:
+        raise ValueError(f"{path} has {len(used)} rows used for {name!r}; expected 1 (run `make calibration`)")
+    return float(used[0]["level_used"])
+
+
+for _name in PARAMS:
+    PARAMS[_name]["variability"] = calibrated_variability(_name) if (paths.COMMITTED_FIGURES / "calibration_levels.csv").exists() \
+        else None
 SOURCES = {
     "silhouette": ["routine.py", "silhouette.py", "tracking.py"],
     "markers": ["routine.py", "markers.py", "motion.py"],
@@ -156,6 +180,13 @@ def _source_hash(name):
     return h.hexdigest()[:16]
 
 
+def _headline(name):
+    """The headline variability of ``name``, or a clear error when the calibration has not been run."""
+    if PARAMS[name]["variability"] is None:
+        return calibrated_variability(name)
+    return PARAMS[name]["variability"]
+
+
 def _generator(name):
     return dict(PARAMS[name], code=_source_hash(name))
 
@@ -236,6 +267,7 @@ def generate(name, folder=None):
     if name not in NAMES:
         raise ValueError(f"name must be one of {NAMES}, got {name!r}")
     folder = Path(paths.DATA if folder is None else folder)
+    _headline(name)
     gen = _generator(name)
     arrays, extra_files = _GENERATORS[name](PARAMS[name])
     path = folder / f"{name}.npz"
@@ -315,7 +347,7 @@ def load(name, folder=None, regenerate=True):
     return _dataset(name, data, PARAMS[name])
 
 
-def synthesise(name, seed, variability=1.0):
+def synthesise(name, seed, variability=None):
     """A fresh synthetic data set in memory: the same generator as :func:`load`'s, another seed.
 
     For replicates (independent performers, videos and captures) and the
@@ -326,8 +358,10 @@ def synthesise(name, seed, variability=1.0):
     name : {"silhouette", "markers"}
     seed : int
         Seed of the whole data set (``load`` uses ``PARAMS[name]["seed"]``).
-    variability : float
-        How variable the performer is, relative to the default (0: identical repetitions).
+    variability : float, optional
+        How variable the performer is (0: identical repetitions; 1: the first
+        release's performer, :data:`STRESS_VARIABILITY`); default: the
+        calibrated level :func:`load`'s data use.
 
     Returns
     -------
@@ -335,7 +369,8 @@ def synthesise(name, seed, variability=1.0):
     """
     if name not in NAMES:
         raise ValueError(f"name must be one of {NAMES}, got {name!r}")
-    p = dict(PARAMS[name], seed=int(seed), variability=float(variability), examples=False)
+    p = dict(PARAMS[name], seed=int(seed), examples=False)
+    p["variability"] = float(_headline(name) if variability is None else variability)
     arrays, _ = _GENERATORS[name](p)
     return _dataset(name, {k: np.asarray(v) for k, v in arrays.items()}, p)
 
