@@ -211,11 +211,12 @@ def calibrated_levels(folder=None):
     >>> sorted(calibrated_levels())
     ['markers', 'silhouette']
     """
+    from pathlib import Path
+
     import pandas as pd
 
-    from .paths import FIGURES
-    from pathlib import Path
-    path = Path(FIGURES if folder is None else folder) / "calibration_levels.csv"
+    from .paths import COMMITTED_FIGURES
+    path = Path(COMMITTED_FIGURES if folder is None else folder) / "calibration_levels.csv"
     if not path.exists():
         raise ValueError(f"{path} is missing: run `make calibration`")
     t = pd.read_csv(path)
