@@ -207,7 +207,7 @@ portability-report: $(STAMP) $(REAL)
 # the pipeline before it was made portable), beside the spread over replicates: figures/fragility.csv,
 # which notebook 07 shows (a few minutes; a test says when it is stale).
 fragility: $(STAMP) $(REAL)
-	$(BIN)/python tools/portability.py fragility
+	$(BIN)/python tools/portability.py fragility --keep-before
 
 # One job at a time: the benchmarks time things, and two at once would share the cores.
 bench: $(STAMP)

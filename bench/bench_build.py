@@ -64,6 +64,8 @@ def main():
             print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
         t_claims = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.claims"], env=env)
         print(f"python -m vlmm.claims: {t_claims:.1f} s", flush=True)
+        t_calibration = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.calibration"], env=env)
+        print(f"python -m vlmm.calibration: {t_calibration:.1f} s", flush=True)
     # The notebook table first, and into the READMEs, so that the `make test` below checks them in sync.
     today = datetime.date.today().isoformat()
     table = ["| notebook | run time alone (s) | under 30 s |", "|---|---|---|"]
@@ -91,8 +93,10 @@ def main():
              "| command | what it does | time | target |", "|---|---|---|---|",
              f"| `touch vlmm/**/*.py && make figures` | regenerate every notebook, the replicate study and "
              f"every figure ({os.cpu_count()} jobs at a time) | {t_full:.0f} s | {FIGURES_BUDGET} s |",
-             f"| `python -m vlmm.claims` | the replicate study, the regularity control and the Monte Carlo "
+             f"| `python -m vlmm.claims` | the replicate study in both conditions and the Monte Carlo "
              f"check alone ({os.cpu_count()} processes; part of `make figures`) | {t_claims:.0f} s | – |",
+             f"| `make calibration` | the calibration sweep ({os.cpu_count()} processes; its own target, not "
+             f"part of `make figures`, which reads its committed CSVs) | {t_calibration:.0f} s | – |",
              f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",
              f"| `make test` | unit, property and doctest tests, strict nbval over every notebook and "
              f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |", "",

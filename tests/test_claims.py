@@ -5,6 +5,7 @@ import precision
 import pytest
 
 from vlmm import claims
+from vlmm.data import datasets
 from vlmm.paths import COMMITTED_FIGURES
 
 
@@ -96,29 +97,32 @@ def test_committed_claims_follow_from_committed_replicates(committed):
         assert (again[col] == stored[col]).all(), col
     numbers = ["value", "ci_low", "ci_high", "p_value", "median", "min", "max", "holding_low", "holding_high"]
     np.testing.assert_allclose(again[numbers], stored[numbers], rtol=1e-5)
-    assert (stored["n_replicates"] >= claims.REPLICATES).all()
+    for condition, n in claims.CONDITION_REPLICATES.items():
+        assert (stored.loc[stored.condition == condition, "n_replicates"] == n).all()
 
 
 @pytest.mark.parametrize("name", ["silhouette", "markers"])
 def test_replicate_zero_is_reproduced(name):
-    """Re-run one replicate of the study from scratch: it must give the committed numbers, as written.
+    """Re-run one replicate of the study (the calibrated condition) from scratch: it must give the committed
+    numbers, as written.
 
     Each fresh value is written as ``replicates.csv`` writes it (``%.6g``) and compared with the committed
     line: the same text on x86-64, and at the shown precision elsewhere (``tests/precision.py``).
     """
-    fresh = claims.replicate(name, 0)
+    fresh = claims.replicate(name, 0, claims.condition_variability(name, "calibrated"))
     lines = (COMMITTED_FIGURES / "replicates.csv").read_text().splitlines()
-    stored = {line.split(",")[2]: line for line in lines if line.startswith(f"{name},0,")}
+    head = f"calibrated,{name},0,"
+    stored = {line.split(",")[3]: line for line in lines if line.startswith(head)}
     assert set(fresh) == set(stored)
     for k, v in fresh.items():
-        assert precision.same(stored[k], f"{name},0,{k},{'' if np.isnan(v) else f'{v:.6g}'}"), k
+        assert precision.same(stored[k], f"{head}{k},{'' if np.isnan(v) else f'{v:.6g}'}"), k
 
 
 def test_fragility_is_measured_on_the_committed_replicates(committed):
     """figures/fragility.csv (`make fragility`) sets its changes beside the committed replicates' spread: if the
     study has changed since, the spread differs and the fragility is stale."""
     fragility = pd.read_csv(COMMITTED_FIGURES / "fragility.csv").set_index(["dataset", "statistic"])
-    g = committed.groupby(["dataset", "statistic"])["value"]
+    g = committed[committed.condition == "calibrated"].groupby(["dataset", "statistic"])["value"]
     spread = pd.concat([g.std(ddof=1).rename("replicate_sd"), g.min().rename("replicate_min"),
                         g.max().rename("replicate_max")], axis=1).loc[fragility.index]
     np.testing.assert_allclose(fragility[spread.columns], spread, rtol=1e-5, atol=1e-12,
@@ -129,26 +133,31 @@ def test_fragility_is_measured_on_the_committed_replicates(committed):
     assert (fragility["kernels_replicates"] == 0).all()
 
 
-def test_calibrated_level_is_the_level_nearest_the_papers_counts(monkeypatch):
-    # Two state counts, paper 100 and 50; three replicates per level; the median decides.
-    monkeypatch.setattr(claims.paper, "PROTOTYPE_STATES", {"toy": {5: 100}})
-    monkeypatch.setattr(claims.paper, "STRUCTURED_STATES", {"toy": {4: 50}})
-    rows = []
-    for v, (a, b) in {0.0: (400, 200), 0.5: (110, 55), 1.0: (90, 45)}.items():
-        for r, jitter in enumerate((1.0, 1.1, 0.5)):
-            for statistic, count in (("prototype_N5_n_states", a), ("structured_N4_n_states", b)):
-                rows.append(dict(dataset="toy", variability=v, replicate=r, statistic=statistic, value=count * jitter))
-    table = pd.DataFrame(rows)
-    summary = claims.regularity_summary(table)
-    assert summary.loc[("toy", 0.5, "prototype_N5_n_states")].tolist() == pytest.approx([110.0, 55.0, 121.0])
-    distance = claims.state_distance(table).loc["toy"]
-    assert distance[0.5] == pytest.approx(np.log(1.1)) and distance[1.0] == pytest.approx(-np.log(0.9))
-    assert claims.calibrated_level(table) == {"toy": 0.5}                  # log 1.1 < -log 0.9
+def test_the_two_conditions_differ_in_the_performer_only():
+    """Replicate r has the same seeds in both conditions; the calibrated one reads its level from the calibration."""
+    jobs = claims._study_jobs(("markers",), {"calibrated": 2, "stress test": 1})
+    assert [(c, r) for c, (_, r, _) in jobs] == [("calibrated", 0), ("calibrated", 1), ("stress test", 0)]
+    assert jobs[0][1][2]["variability"] == datasets.calibrated_variability("markers")
+    assert jobs[2][1][2]["variability"] == datasets.STRESS_VARIABILITY == 1.0
+    with pytest.raises(ValueError, match="condition must be one of"):
+        claims.condition_variability("markers", "calibrate")
+
+
+def test_the_committed_study_has_both_conditions(committed):
+    n = committed.groupby(["condition", "dataset"]).replicate.nunique()
+    for condition, expected in claims.CONDITION_REPLICATES.items():
+        assert (n.loc[condition] == expected).all(), condition
+    stored = pd.read_csv(COMMITTED_FIGURES / "claims.csv")
+    assert stored.groupby("condition").size().to_dict() == {c: len(claims.claims()) for c in claims.CONDITIONS}
+    beyond = stored[stored.scope == "beyond the paper"]
+    assert set(beyond.dataset) == {"markers"} and beyond.claim.str.startswith("fig9").all()
 
 
 def test_a_monte_carlo_draw_keeps_the_data_and_redraws_the_rest():
     """``draw`` changes the Monte Carlo and the synthesis only: sizes agree, prediction ratios do not."""
-    a, b = claims.replicate("markers", 0, synthesis=False), claims.replicate("markers", 0, synthesis=False, draw=0)
+    v = datasets.calibrated_variability("markers")
+    a, b = (claims.replicate("markers", 0, v, synthesis=False),
+            claims.replicate("markers", 0, v, synthesis=False, draw=0))
     sizes = [k for k in a if k.endswith(("n_states", "n_contexts", "n_leaves")) or k.startswith("keys/")]
     assert sizes and all(a[k] == b[k] for k in sizes)
     assert a["fig10_structured_vs_prototype/paper"] != b["fig10_structured_vs_prototype/paper"]

@@ -161,10 +161,17 @@ def check(scratch):
 # ---- fragility -----------------------------------------------------------------------------------------
 
 def study(tree, env, out, log, *extra):
-    """The replicate study alone (``python -m vlmm.claims --study-only``) in ``tree``: its table."""
-    run([PYTHON, "-m", "vlmm.claims", "--study-only", out, *extra], tree, env, log)
+    """The replicate study's calibrated condition alone (``python -m vlmm.claims --study-only``) in ``tree``."""
+    run([PYTHON, "-m", "vlmm.claims", "--study-only", out, "--condition", "calibrated", *extra], tree, env, log)
     import pandas as pd
-    return pd.read_csv(out)
+    return _calibrated(pd.read_csv(out))
+
+
+def _calibrated(table):
+    """The calibrated condition's rows, without the condition column (the fragility is measured there)."""
+    if "condition" not in table:
+        return table
+    return table[table.condition == "calibrated"].drop(columns="condition").reset_index(drop=True)
 
 
 def old_study(commit, env, scratch, log):
@@ -191,7 +198,8 @@ except ImportError:
     _argmax = np.argmax
 choose = lambda posterior: _argmax(posterior, axis=1)
 name, r = sys.argv[1], int(sys.argv[2])
-ds, protos = claims._data(name, r, 1.0, *(["perturb"] if len(sys.argv) > 3 else []))
+level = claims.condition_variability(name, "calibrated") if hasattr(claims, "condition_variability") else 1.0
+ds, protos = claims._data(name, r, level, *(["perturb"] if len(sys.argv) > 3 else []))
 digest = lambda a: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
 out = {"features": digest(np.vstack([protos.augment(s.C) for s in ds.train])),
        "prototypes": digest(protos.vectors),
@@ -254,14 +262,17 @@ def movement(base, other):
     return g["change"].max().fillna(0.0).to_frame("largest").assign(replicates=g["moved"].sum())
 
 
-def fragility(scratch, before):
+def fragility(scratch, before, keep_before=False):
     """``figures/fragility.csv``: how far each claim's statistic moves under rounding-level changes.
 
-    Beside the spread over replicates (the variation that matters), each
-    claim's statistic is re-computed for every replicate (a) under another
-    machine's kernels, (b) with every configuration value one ulp up
-    (``--perturb``), and (c) with the pipeline of commit ``before``, between
-    this machine and another machine's kernels.
+    Beside the spread over replicates of the calibrated condition (the
+    variation that matters), each claim's statistic is re-computed for every
+    replicate (a) under another machine's kernels, (b) with every
+    configuration value one ulp up (``--perturb``), and (c) with the pipeline
+    of commit ``before``, between this machine and another machine's kernels.
+    ``keep_before`` keeps (c) from the committed files instead of re-running
+    that commit's whole study twice: it measures the old pipeline, which no
+    later change alters.
     """
     sys.path.insert(0, str(ROOT))
     import numpy as np
@@ -269,21 +280,24 @@ def fragility(scratch, before):
 
     from vlmm import _io, claims
     log = scratch / "fragility.log"
-    committed = pd.read_csv(ROOT / "figures" / "replicates.csv")
+    committed = _calibrated(pd.read_csv(ROOT / "figures" / "replicates.csv"))
+    old_table = pd.read_csv(ROOT / "figures" / "fragility.csv").set_index(["dataset", "statistic"])
+    old_causes = pd.read_csv(ROOT / "figures" / "fragility_causes.csv")
     other = imitations()["another machine"]
     env = environment(ROOT, {}, scratch / "here")
     print("the study under another machine's kernels ...", flush=True)
     kernels = study(ROOT, environment(ROOT, other, scratch / "other"), scratch / "kernels.csv", log)
     print("the study with the data one ulp up ...", flush=True)
     ulp = study(ROOT, env, scratch / "ulp.csv", log, "--perturb")
-    print(f"the study of {before} here and under another machine's kernels ...", flush=True)
-    old_here = old_study(before, environment(ROOT, {}, scratch / "old-here"), scratch, log)
-    old_other = old_study(before, environment(ROOT, other, scratch / "old-other"), scratch, log)
-    causes = []
-    for label, tree_of, env_a, env_b, perturb, base, moved in (
-            (f"{before}, another machine's kernels", lambda: scratch / f"tree-{before}", {}, other, False,
-             old_here, old_other),
-            ("now, the data one ulp up", lambda: ROOT, {}, {}, True, committed, ulp)):
+    changes = [("now, the data one ulp up", lambda: ROOT, {}, {}, True, committed, ulp)]
+    if not keep_before:
+        print(f"the study of {before} here and under another machine's kernels ...", flush=True)
+        old_here = old_study(before, environment(ROOT, {}, scratch / "old-here"), scratch, log)
+        old_other = old_study(before, environment(ROOT, other, scratch / "old-other"), scratch, log)
+        changes.insert(0, (f"{before}, another machine's kernels", lambda: scratch / f"tree-{before}", {}, other,
+                           False, old_here, old_other))
+    causes = [] if not keep_before else old_causes[old_causes.change.str.startswith(before)].to_dict("records")
+    for label, tree_of, env_a, env_b, perturb, base, moved in changes:
         tree = tree_of()
         for name, r in sorted({(d, r) for d, r, _ in _moved_replicates(base, moved)}):
             print(f"  where {name} replicate {r} parts ({label}) ...", flush=True)
@@ -297,11 +311,16 @@ def fragility(scratch, before):
     g = committed.groupby(["dataset", "statistic"])["value"]
     table = pd.concat([g.std(ddof=1).rename("replicate_sd"), g.min().rename("replicate_min"),
                        g.max().rename("replicate_max")], axis=1)
-    for name, base, moved in (("kernels", committed, kernels), ("ulp", committed, ulp),
-                              ("before_kernels", old_here, old_other)):
+    pairs = [("kernels", committed, kernels), ("ulp", committed, ulp)]
+    if not keep_before:
+        pairs.append(("before_kernels", old_here, old_other))
+    for name, base, moved in pairs:
         m = movement(base, moved)
         table[f"{name}_largest"] = m["largest"]
         table[f"{name}_replicates"] = m["replicates"]
+    if keep_before:
+        for column in ("before_kernels_largest", "before_kernels_replicates"):
+            table[column] = old_table[column].reindex(table.index)
     # The claims' statistics only, in the order of claims.csv.
     order = {}
     for c in claims.claims():
@@ -505,6 +524,9 @@ def main(argv=None):
     sub.add_parser("check", help="imitate another machine and compare with the committed outputs")
     f = sub.add_parser("fragility", help="how far each claim moves under rounding-level changes")
     f.add_argument("--before", default=BEFORE, help=f"the older commit to compare with (default {BEFORE})")
+    f.add_argument("--keep-before", action="store_true",
+                   help="keep the older commit's columns from the committed fragility files (they measure that "
+                        "commit, which does not change) instead of re-running its study twice")
     m = sub.add_parser("measure", help="rebuild under each imitation and report what moved")
     m.add_argument("--tree", type=Path, default=ROOT, help="the checkout to measure (default: this one)")
     m.add_argument("--only", nargs="*", help="imitations to run (default: all)")
@@ -518,7 +540,7 @@ def main(argv=None):
         check(scratch)
     elif args.command == "fragility":
         try:
-            fragility(scratch, args.before)
+            fragility(scratch, args.before, args.keep_before)
         finally:
             for tree in scratch.glob("tree-*"):
                 subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT)

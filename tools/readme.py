@@ -66,8 +66,9 @@ GALLERY = [
     ("fig10_prediction_error_structured.png", "Fig. 10 Mean predictor performance in the augmented "
      "configuration space", "Structured models (the paper's, and an improved variant) against the "
      "prototype VLMM, with a measured diagnosis.", "fig10 ", ["06", "07"]),
-    ("regularity.png", "(beyond the paper)", "The regularity control: state counts and the Fig. 4 / "
-     "Fig. 10 ratios against how variable the synthetic performer is.", None, ["07"]),
+    ("calibration.png", "(beyond the paper)", "The calibration: our prototype VLMMs' state counts (|Q| and "
+     "tree nodes) against how variable the synthetic performer is, beside the paper's; the calibrated level "
+     "with its bootstrap interval.", None, ["07"]),
     ("fig11_selection_epsilon.png", "(beyond the paper)", "Held-out log-loss and model size against ε "
      "and N, with n-gram and HMM baselines; ε and N chosen by cross-validation on training data.",
      None, ["08"]),

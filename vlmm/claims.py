@@ -231,6 +231,18 @@ VARIANTS = {
     "paper": dict(),
     "improved": dict(keys="pauses", key_prior="smoothed", max_memory="auto", likelihood="softmin"),
 }
+#: A diagnosis only (no claim judges it): the paper's variant with the softmin likelihood alone.
+DIAGNOSTIC_VARIANTS = {"softmin only": dict(likelihood="softmin")}
+
+
+def horizon_bands(horizon):
+    """The horizon bands of the Figure 10 diagnosis, as slices of T = 1..H: short (T <= 10), middle, long.
+
+    >>> horizon_bands(70)
+    {'T1-10': (0, 10), 'T11-35': (10, 35), 'T36-70': (35, 70)}
+    """
+    half = horizon // 2
+    return {"T1-10": (0, 10), f"T11-{half}": (10, half), f"T{half + 1}-{horizon}": (half, horizon)}
 #: M_k's memory in Figure 10 (the paper's) and the N values of Figure 9.
 STRUCTURED_N = {"silhouette": 6, "markers": 4}
 SYNTHESIS_N = {"silhouette": (1, 4, 8), "markers": (1, 2, 4)}
@@ -255,7 +267,7 @@ def structured(variant, prototypes, max_memory=None, dataset=None, **overrides):
 
     ``overrides`` change single settings (e.g. ``current_template="sample"``).
     """
-    kw = dict(VARIANTS[variant], **overrides)
+    kw = dict({**VARIANTS, **DIAGNOSTIC_VARIANTS}[variant], **overrides)
     if max_memory is not None:
         kw["max_memory"] = max_memory
     if "max_memory" not in kw:
@@ -319,14 +331,29 @@ def replicate(name, r, variability, n_samples=REPLICATE_SAMPLES, every=REPLICATE
             out[f"prototype_N{N}_{k}"] = float(getattr(m.vlmm_, k))
     base = errors[5]
     paper_model = None
-    for variant in VARIANTS:
+    bands = horizon_bands(s.horizon)
+    for variant in (*VARIANTS, "softmin only"):
         m = structured(variant, protos, dataset=name).fit(ds.train)
         paper_model = m if variant == "paper" else paper_model
         e = score(m)
+        for band, (lo, hi) in bands.items():
+            out[f"fig10_band_ratio_{band}/{variant}"] = float(e.mean[lo:hi].mean() / base.mean[lo:hi].mean())
+        if variant == "softmin only":
+            out["fig10_structured_vs_prototype_softmin_only"] = e.overall / base.overall
+            continue
         out[f"fig10_structured_vs_prototype/{variant}"] = e.overall / base.overall
         out[f"fig10_share_of_horizons_better/{variant}"] = float(np.mean(e.mean < base.mean))
         out[f"keys/{variant}"] = float(len(m.keys_))
         out[f"structured_N/{variant}"] = float(m.max_memory_)
+        # Why (the diagnosis of Figure 10, on every replicate): M_k's probability of the true next key, whether
+        # the template chosen leads to it, θ's fallback, and the error if the next key were told (an oracle).
+        d = evaluation.structured_diagnosis(m, ds.test)
+        out[f"fig10_next_key_zero/{variant}"] = d["share_true_next_key_zero"]
+        out[f"fig10_template_right/{variant}"] = d["share_argmax_right"]
+        out[f"fig10_fallback_frames/{variant}"] = float(d["fallback"])
+        oracle = evaluation.oracle_prediction_error(m, ds.test, horizon=s.horizon, n_samples=n_samples, every=every,
+                                                    rng=np.random.default_rng(mc_seed))
+        out[f"fig10_oracle_ratio/{variant}"] = oracle.overall / base.overall
     # Keys and templates do not depend on M_k's memory: one fit, M_k refitted per N.
     for N in experiments.SETTINGS[name].structured_N:
         out[f"structured_N{N}_n_states"] = float(paper_model.with_max_memory(N).key_model_.n_states)
@@ -572,11 +599,14 @@ def main(argv=None):
     parser.add_argument("--study-only", metavar="CSV", type=Path,
                         help="run the replicates only and write their table to CSV (tools/portability.py)")
     parser.add_argument("--perturb", action="store_true", help="with --study-only: every value one ulp up")
+    parser.add_argument("--condition", choices=CONDITIONS, action="append",
+                        help="with --study-only: this condition only (repeatable; default both)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     names = datasets.NAMES
     if args.study_only:
-        _io.write_csv(args.study_only, run(n_replicates=args.replicates, n_jobs=args.jobs, perturb=args.perturb))
+        _io.write_csv(args.study_only, run(n_replicates=args.replicates, n_jobs=args.jobs, perturb=args.perturb,
+                                           conditions=tuple(args.condition or CONDITIONS)))
         return 0
     jobs = [job for _, job in _study_jobs(names, args.replicates)] + _monte_carlo_jobs(names, 0, MONTE_CARLO_DRAWS)
     done = {_job_key(job): stats for job, stats in _run_jobs(jobs, args.jobs)}

@@ -8,14 +8,13 @@ from :mod:`vlmm.paper`. A row's verdict comes from a rule: ``same`` or
 does not report, judged by a rule of its own (:data:`REAL_RULES`,
 ``vlmm.recognition.RULES``, ``vlmm.occlusion.RULES``). The ``why`` of a
 "differs" or a failed claim is built from measurements in those CSVs (the
-regularity control, the diagnosis of notebook 06), not written by hand.
+calibration sweep, the replicates' own diagnoses), not written by hand.
 """
 import numpy as np
 import pandas as pd
 
 from . import experiments, paper
-from .claims import (LEVELS, REGULARITY_REPLICATES, RULES, SYNTHESIS_SAMPLES, calibrated_level, claims,
-                     regularity_summary)
+from .claims import RULES, SYNTHESIS_SAMPLES, claims, horizon_bands
 from .data import datasets
 from .paths import COMMITTED_FIGURES
 
@@ -24,8 +23,9 @@ def _read(folder, name):
     return pd.read_csv(folder / name)
 
 
-def _row(rows, quantity, dataset, paper_value, ours, verdict, why=""):
-    rows.append(dict(quantity=quantity, dataset=dataset, paper=paper_value, ours=ours, verdict=verdict, why=why))
+def _row(rows, quantity, dataset, paper_value, ours, verdict, why="", stress_test=""):
+    rows.append(dict(quantity=quantity, dataset=dataset, paper=paper_value, ours=ours, verdict=verdict,
+                     stress_test=stress_test, why=why))
 
 
 def _settings(rows, data):
@@ -48,23 +48,35 @@ def _settings(rows, data):
         _row(rows, "prototypes", name, paper.DATA[name]["n_prototypes"], s.n_prototypes, "same", same)
 
 
-def _range(per_replicate, name, statistic):
-    """"over R replicates a–b": the range of a statistic over the study's replicates."""
-    v = per_replicate[(per_replicate.dataset == name) & (per_replicate.statistic == statistic)]
+def _range(per_replicate, name, statistic, condition="calibrated"):
+    """"over R replicates a–b": the range of a statistic over one condition's replicates."""
+    v = per_replicate[(per_replicate.condition == condition) & (per_replicate.dataset == name)
+                      & (per_replicate.statistic == statistic)]
     return (f"over {v.replicate.nunique()} replicates {v.value.min():.0f}–{v.value.max():.0f}" if v.size
             else "–")
 
 
-def _regularity_at(summary, name, v, statistic, digits=0):
-    """A statistic of the regularity control at level v: "median [min–max]" over its replicates."""
-    r = summary.loc[(name, v, statistic)]
-    return f"{r['median']:.{digits}f} [{r['low']:.{digits}f}–{r['high']:.{digits}f}]"
+def _median(per_replicate, name, statistic, condition="calibrated"):
+    v = per_replicate[(per_replicate.condition == condition) & (per_replicate.dataset == name)
+                      & (per_replicate.statistic == statistic)]["value"]
+    return float(v.median()) if v.size else float("nan")
 
 
-def _calibration(level, name):
-    """Where the calibrated level lies in the sweep (at an end it is not bracketed)."""
-    edge = " (the end of the sweep: not bracketed)" if level[name] in (LEVELS[0], LEVELS[-1]) else ""
-    return f"the calibrated variability {level[name]:g}{edge}"
+def _level(levels, name, definition, base="nats"):
+    """A calibrated level with its bootstrap interval, or why it is not bracketed."""
+    r = levels[(levels.dataset == name) & (levels.definition == definition) & (levels.base == base)].iloc[0]
+    if r.bracketed != "yes":
+        return f"not bracketed ({'above the paper even at 0' if r.bracketed == 'below' else 'below it at 1'})"
+    return f"{r.level:.2f} [{r.low:.2f}, {r.high:.2f}]"
+
+
+def calibration_text(levels, name):
+    """What the calibration found for one data set, in words (notebook 07 and the table)."""
+    used = levels[(levels.dataset == name) & (levels.used == "yes")].iloc[0]
+    return (f"calibrated variability (prototype VLMM states, N = 5 and 20; bootstrap 95% interval): by |Q| "
+            f"{_level(levels, name, 'states')} (used: {used.level_used:g}), by PST nodes "
+            f"{_level(levels, name, 'nodes')}; with ε read in bits, {_level(levels, name, 'states', 'bits')} "
+            f"by |Q|")
 
 
 #: The state count compared with the paper's: the PFSA's states Q (Section 2.2: "Q is a finite set
@@ -78,32 +90,34 @@ def _sizes(rows, folder):
     structured_states = _read(folder, "fig08_states.csv")
     structure = _read(folder, "fig05_structure.csv")
     per_replicate = _read(folder, "replicates.csv")
-    regularity = _read(folder, "regularity.csv")
-    summary = regularity_summary(regularity)
-    level = calibrated_level(regularity)
-    n = REGULARITY_REPLICATES
+    levels = _read(folder, "calibration_levels.csv")
+    sweep = _read(folder, "calibration.csv")
 
     for r in states.itertuples():
         key = f"prototype_N{r.N}_n_states"
-        why = (f"ours: automaton states |Q| / tree nodes / leaves; {STATES_RULE}. |Q| "
-               f"{_range(per_replicate, r.dataset, key)}; with identical repetitions (variability 0, {n} "
-               f"replicates) {_regularity_at(summary, r.dataset, 0.0, key)}; at "
-               f"{_calibration(level, r.dataset)}, {_regularity_at(summary, r.dataset, level[r.dataset], key)}")
+        at0 = sweep[(sweep.dataset == r.dataset) & (sweep.variability == 0) & (sweep.N == r.N)
+                    & (sweep.definition == "states") & (sweep.base == "nats")]["count"].median()
+        why = (f"ours: automaton states |Q| / tree nodes / leaves, on the calibrated performer's data; "
+               f"{STATES_RULE}. |Q| {_range(per_replicate, r.dataset, key)} (calibrated), "
+               f"{_range(per_replicate, r.dataset, key, 'stress test')} (stress test); identical repetitions "
+               f"(variability 0) give {at0:.0f}. {calibration_text(levels, r.dataset)}")
         _row(rows, f"prototype VLMM states, N = {r.N}", r.dataset, r.paper_n_states,
              f"{r.n_states} / {r.n_contexts} / {r.n_leaves}",
              "same" if r.paper_n_states == r.n_states else "differs", why)
     for r in structure.itertuples():
         _row(rows, "key prototypes (keys)", r.dataset, r.paper_key_prototypes, f"{r.key_prototypes} ({r.keys})",
              "same" if r.keys == r.paper_key_prototypes else "differs",
-             "one pause falls on several prototypes; keys merge them (notebook 04)")
+             f"one pause falls on several prototypes; keys merge them (notebook 04); keys "
+             f"{_range(per_replicate, r.dataset, 'keys/paper')} (calibrated)")
         _row(rows, "atomic behaviours", r.dataset, r.paper_atomic_behaviours, r.atomic_behaviours,
              "same" if r.atomic_behaviours == r.paper_atomic_behaviours else "differs",
              "follows from the keys")
     for r in structured_states.itertuples():
         key = f"structured_N{r.N}_n_states"
-        why = (f"as above; |Q| {_range(per_replicate, r.dataset, key)}; variability 0: "
-               f"{_regularity_at(summary, r.dataset, 0.0, key)}; at {_calibration(level, r.dataset)}: "
-               f"{_regularity_at(summary, r.dataset, level[r.dataset], key)}")
+        why = (f"as above; |Q| {_range(per_replicate, r.dataset, key)} (calibrated), "
+               f"{_range(per_replicate, r.dataset, key, 'stress test')} (stress test). Not used to calibrate: "
+               f"M_k's counts follow the number of keys, which is above the paper's 5 in most replicates "
+               f"(keys {_range(per_replicate, r.dataset, 'keys/paper')}), more than the performer's variability")
         _row(rows, f"structured M_k states, N = {r.N}", r.dataset, r.paper_n_states,
              f"{r.n_states} / {r.n_contexts} / {r.n_leaves}",
              "same" if r.paper_n_states == r.n_states else "differs", why)
@@ -111,59 +125,70 @@ def _sizes(rows, folder):
 
 #: What the paper says, with the rule that reads it (the rule's full text is in the ``why``).
 PAPER_SAYS = {"substantially better": "'substantially better' (ratio ≤ 0.9)",
-              "better": "'consistently better' (ratio < 1)",
-              "consistently better": "'consistently' (≥ 0.9 of T)", "correct progression": "correct progression",
-              "random order": "random order"}
+              "better": "'consistently give better prediction results', part 1: better on average (ratio < 1)",
+              "consistently better": "the same sentence, part 2: 'consistently', read by us as lower E_T at "
+                                     "≥ 90% of horizons T",
+              "correct progression": "correct progression", "random order": "random order"}
+
+
+def _ours(r):
+    """A claim's value in words: the typical effect with its interval, or the share of replicates holding."""
+    if r.judged_by == "typical effect":
+        p = "p < 0.001" if r.p_value < 0.001 else f"p = {r.p_value:.3f}"
+        return (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}] (geometric mean, 95% CI; Wilcoxon {p}); "
+                f"holds in {r.n_holding}/{r.n_replicates} replicates (95% CI {r.holding_low:.2f}–{r.holding_high:.2f})")
+    return (f"holds in {r.n_holding}/{r.n_replicates} replicates (95% CI {r.ci_low:.2f}–{r.ci_high:.2f}); "
+            f"median {r.median:.3f} [range {r.min:.3f}–{r.max:.3f}]")
+
+
+def fig10_diagnosis(per_replicate, name, variant, condition="calibrated"):
+    """Why the structured model predicts as it does, from every replicate of a condition (medians), in words."""
+    med = lambda k: _median(per_replicate, name, k, condition)  # noqa: E731
+    v = per_replicate[(per_replicate.condition == condition) & (per_replicate.dataset == name)]
+    wide = v.pivot_table(index="replicate", columns="statistic", values="value")
+    bands = list(horizon_bands(experiments.SETTINGS[name].horizon))
+    band_text = ", ".join(f"{b.replace('T', 'T = ', 1)} {med(f'fig10_band_ratio_{b}/{variant}'):.2f}" for b in bands)
+    short = bands[0]
+    softmin_helps = int((wide[f"fig10_band_ratio_{short}/softmin only"] < wide[f"fig10_band_ratio_{short}/paper"]).sum())
+    fallback = wide[f"fig10_fallback_frames/{variant}"]
+    theta = ("θ's fallback fired in no frame of any replicate: it is inert here" if (fallback == 0).all() else
+             f"θ's fallback fired in {int((fallback > 0).sum())} of {len(wide)} replicates")
+    return (f"Diagnosis over the {len(wide)} replicates (medians): ratio by horizon band {band_text}; the true "
+            f"next key has P_Mk = 0 in {100 * med(f'fig10_next_key_zero/{variant}'):.0f}% of test frames; the "
+            f"template chosen leads to the true next key in {100 * med(f'fig10_template_right/{variant}'):.0f}%; told "
+            f"the next key (an oracle) the ratio is {med(f'fig10_oracle_ratio/{variant}'):.2f}; the softmin "
+            f"likelihood alone (the paper's variant otherwise) gives {med('fig10_structured_vs_prototype_softmin_only'):.2f} "
+            f"and improves {short.replace('T', 'T = ', 1)} in {softmin_helps} of {len(wide)} replicates; {theta}")
 
 
 def _claims(rows, folder):
     table = _read(folder, "claims.csv")
     per_replicate = _read(folder, "replicates.csv")
-    diagnosis = _read(folder, "fig10_diagnosis.csv").set_index(["dataset", "variant"])
-    regularity = _read(folder, "regularity.csv")
-    summary = regularity_summary(regularity)
-    level = calibrated_level(regularity)
     rule_of = {(c.claim, c.dataset, c.variant): c.rule for c in claims()}
-    for r in table.itertuples():
+    stress = {(r.claim, r.dataset, r.variant): r for r in table[table.condition == "stress test"].itertuples()}
+    for r in table[table.condition == "calibrated"].itertuples():
         rule = rule_of[(r.claim, r.dataset, r.variant)]
-        if r.judged_by == "typical effect":
-            p = "p < 0.001" if r.p_value < 0.001 else f"p = {r.p_value:.3f}"
-            ours = (f"{r.value:.3f} [{r.ci_low:.3f}, {r.ci_high:.3f}] (geometric mean, 95% CI; Wilcoxon {p}); "
-                    f"holds in {r.n_holding}/{r.n_replicates} replicates "
-                    f"(95% CI {r.holding_low:.2f}–{r.holding_high:.2f})")
-        else:
-            ours = (f"holds in {r.n_holding}/{r.n_replicates} replicates (95% CI {r.ci_low:.2f}–{r.ci_high:.2f}); "
-                    f"median {r.median:.3f} [range {r.min:.3f}–{r.max:.3f}]")
         why = f"rule: {RULES[rule].text}"
         if r.verdict != r.verdict_unanimity:
             why += f" (the first release's unanimity rule: {r.verdict_unanimity})"
-        if r.claim.startswith("fig10") and r.verdict != "holds" and (r.dataset, r.variant) in diagnosis.index:
-            d = diagnosis.loc[(r.dataset, r.variant)]
-            why += (f". Diagnosis (notebook 06, one run on the committed data, not the replicates): the true next "
-                    f"key has P_Mk = 0 in {100 * d.true_next_key_zero:.0f}% of test frames, the best template "
-                    f"leads to it in {100 * d.argmax_right:.0f}%; told the next key (an oracle) the ratio would "
-                    f"be {d.oracle_ratio:.2f} instead of {d.ratio:.2f}")
+        if r.claim.startswith("fig10") and r.verdict != "holds":
+            why += ". " + fig10_diagnosis(per_replicate, r.dataset, r.variant)
         if r.claim.startswith("fig9"):
             N = r.claim.removeprefix("fig9_order_N")
-            med = lambda k: per_replicate[(per_replicate.dataset == r.dataset)  # noqa: E731
-                                          & (per_replicate.statistic == k)]["value"].median()
-            why += (f". Medians over replicates: {med(f'fig9_grammar_N{N}'):.2f} of movement changes follow the "
-                    f"grammar, {med(f'fig9_triples_in_order_N{N}'):.2f} of judged triples the routine's order, "
+            med = lambda k: _median(per_replicate, r.dataset, k)  # noqa: E731
+            why += (f". Medians over replicates: {med(f'fig9_grammar_in_routine_N{N}'):.2f} of movement changes "
+                    f"within the routine follow its grammar, {med(f'fig9_triples_in_order_N{N}'):.2f} of judged "
+                    f"triples its order; {100 * med(f'fig9_after_end_share_N{N}'):.0f}% of changes come out of the "
+                    f"routine's final block (not judged); judging every change (the first rule) gives "
+                    f"{med(f'fig9_order_all_changes_N{N}'):.3f}; starting at the training sequences' first keys "
+                    f"(Section 4.3's π_k read literally) {med(f'fig9_order_training_starts_N{N}'):.3f}; "
                     f"{med(f'fig9_jumps_N{N}'):.0f} direct key jumps per {SYNTHESIS_SAMPLES} routines")
-            restarts = med(f"fig9_restart_share_of_errors_N{N}")
-            if r.verdict != "holds" and rule == "correct progression" and np.isfinite(restarts):
-                why += (f"; {100 * restarts:.0f}% of the changes off the grammar are the routine starting again "
-                        f"(last movement → first), which no training sequence shows: counting those as "
-                        f"grammatical (a diagnosis, not the rule) gives "
-                        f"{med(f'fig9_grammar_with_restarts_N{N}'):.3f}")
-        key = f"{r.claim}/{r.variant}"
-        if (r.dataset, 1.0, key) in summary.index:
-            why += (f". Regularity control ({REGULARITY_REPLICATES} replicates per level, median [min–max]): "
-                    f"{_regularity_at(summary, r.dataset, level[r.dataset], key, 3)} at "
-                    f"{_calibration(level, r.dataset)}, {_regularity_at(summary, r.dataset, 1.0, key, 3)} "
-                    f"at the default")
         quantity = r.claim.replace("_", " ") + ("" if r.variant == "paper" else f" ({r.variant})")
-        _row(rows, quantity, r.dataset, PAPER_SAYS[rule], ours, r.verdict, why)
+        if r.scope != "paper":
+            quantity += " (beyond the paper: Figure 9 is shown for the silhouettes only)"
+        other = stress.get((r.claim, r.dataset, r.variant))
+        stress_test = "" if other is None else f"{other.verdict}: {_ours(other)}"
+        _row(rows, quantity, r.dataset, PAPER_SAYS[rule], _ours(r), r.verdict, why, stress_test)
 
 
 _RATIO_INTERVAL = ("its interval (the 95% paired block bootstrap over test time, blocks of one horizon, widened to "
@@ -258,7 +283,8 @@ def table(folder=None):
     Returns
     -------
     pandas.DataFrame
-        Columns ``quantity, dataset, paper, ours, verdict, why``.
+        Columns ``quantity, dataset, paper, ours, verdict, stress_test, why``: for a claim, ``ours`` and
+        ``verdict`` are the calibrated condition's and ``stress_test`` the stress test's verdict and value.
     """
     folder = COMMITTED_FIGURES if folder is None else folder
     rows = []

@@ -451,49 +451,57 @@ def humanoid_strip(images, ax, labels=None):
             ax.text((k + 0.5) * w, images[0].shape[0] - 8, lab, ha="center", fontsize=7, color="0.3")
 
 
-def regularity(table, paper_states, ratios):
-    """The regularity control: state counts and ratios against performer variability, per data set.
+def calibration(table, levels, paper_states):
+    """The calibration sweep: prototype VLMM state counts against performer variability, both readings of "states".
 
     Parameters
     ----------
     table : pandas.DataFrame
-        ``figures/regularity.csv`` (:func:`vlmm.claims.regularity`).
+        ``figures/calibration.csv`` (:func:`vlmm.calibration.sweep`).
+    levels : pandas.DataFrame
+        ``figures/calibration_levels.csv`` (:func:`vlmm.calibration.levels`).
     paper_states : dict of str to dict of int to int
         The paper's prototype VLMM state counts per data set and N (dotted lines).
-    ratios : list of str
-        The ratio statistics drawn in the right panel.
 
     Returns
     -------
     matplotlib.figure.Figure
-        Medians over the replicates of each level, bars from their smallest to their largest.
+        One panel per data set (rows) and reading (columns: automaton states
+        |Q|, PST nodes): the median over each level's replicates (bars: min to
+        max), ε in nats (solid) and bits (dashed), one marker per N; the
+        calibrated level in nats (vertical line) and its bootstrap interval
+        (shaded).
     """
-    from ..claims import regularity_summary
-    summary = regularity_summary(table)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-
-    def draw(ax, name, statistic, **kw):
-        s = summary.xs(statistic, level="statistic").loc[name]
-        line = ax.errorbar(s.index, s["median"], yerr=[s["median"] - s["low"], s["high"] - s["median"]],
-                           capsize=2, lw=1, **kw)
-        return line.lines[0].get_color()
-
-    for name, marker in (("silhouette", "o"), ("markers", "s")):
-        for N, n in paper_states[name].items():
-            color = draw(axes[0], name, f"prototype_N{N}_n_states", marker=marker, label=f"{name}, N = {N}")
-            axes[0].axhline(n, ls=":", lw=0.8, color=color)
-        for statistic, ls in zip(ratios, ("-", "--", ":")):
-            claim, variant = statistic.split("/")
-            draw(axes[1], name, statistic, marker=marker, ls=ls, label=f"{name}: {claim[:5]} ({variant})")
-    axes[0].set_yscale("log")
-    axes[0].set_xlabel("performer variability (1 = default data)")
-    axes[0].set_ylabel("prototype VLMM states (dotted: paper)")
-    axes[1].axhline(1, color="0.5", lw=0.8)
-    axes[1].set_xlabel("performer variability")
-    axes[1].set_ylabel("ratio of mean E_T")
-    axes[0].legend(fontsize=7, frameon=False)
-    axes[1].legend(fontsize=6.5, frameon=False)
-    fig.suptitle("Regularity control: state counts and the Figure 4 / Figure 10 ratios against how variable the "
-                 "performer is (median, min-max over replicates)", fontsize=9)
+    names = list(dict.fromkeys(table.dataset))
+    definitions = list(dict.fromkeys(table.definition))
+    fig, axes = plt.subplots(len(names), len(definitions), figsize=(10, 3.2 * len(names)), squeeze=False)
+    g = table.groupby(["dataset", "definition", "base", "N", "variability"])["count"]
+    summary = g.median().to_frame("median").assign(low=g.min(), high=g.max())
+    for i, name in enumerate(names):
+        for j, definition in enumerate(definitions):
+            ax = axes[i, j]
+            for N, marker, color in zip(paper_states[name], ("o", "s"), ("#0072B2", "#D55E00")):
+                for base, ls in (("nats", "-"), ("bits", "--")):
+                    s = summary.loc[(name, definition, base, N)]
+                    ax.errorbar(s.index, s["median"], yerr=[s["median"] - s["low"], s["high"] - s["median"]],
+                                capsize=2, lw=1, ls=ls, marker=marker, ms=4, color=color,
+                                mfc=color if base == "nats" else "white", label=f"N = {N}, ε in {base}")
+                ax.axhline(paper_states[name][N], ls=":", lw=1, color=color)
+            row = levels[(levels.dataset == name) & (levels.definition == definition) & (levels.base == "nats")]
+            if len(row) and np.isfinite(row.level.iloc[0]):
+                ax.axvline(row.level.iloc[0], color="0.2", lw=1)
+                ax.axvspan(row.low.iloc[0], row.high.iloc[0], color="0.85", zorder=0)
+                where = f"calibrated {row.level.iloc[0]:.2f} [{row.low.iloc[0]:.2f}, {row.high.iloc[0]:.2f}]"
+            else:
+                where = f"not bracketed ({row.bracketed.iloc[0]})" if len(row) else ""
+            ax.set_yscale("log")
+            ax.set_title(f"{name}: {'automaton states |Q|' if definition == 'states' else 'PST nodes'}; {where}",
+                         fontsize=9)
+            ax.set_xlabel("performer variability (0 = identical repetitions, 1 = the stress test)")
+            ax.set_ylabel("prototype VLMM count (dotted: paper)")
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7, frameon=False)
+    fig.suptitle("Calibration: our prototype VLMMs' state counts against how variable the performer is "
+                 "(median, min-max over replicates)", fontsize=10)
     fig.tight_layout()
     return fig
