@@ -217,8 +217,22 @@ bench-serial:
 readme: $(STAMP)
 	$(BIN)/python tools/readme.py
 
-lab: $(STAMP)
-	$(BIN)/jupyter lab notebooks
+# `make lab` installs only what the notebooks need: the library with the [course] extra of pyproject.toml
+# (Jupyter; nothing for the tests or the site), at the versions requirements.txt pins. When the whole stack
+# (`make test`'s) is already installed and up to date, it installs nothing. The figures a chapter saves go
+# to a scratch folder, never over the committed ones that `make test` compares against. Jupyter refuses to
+# start as root (course containers often run as root) without --allow-root.
+COURSE := $(VENV)/.course
+LAB_FIGURES := $(CURDIR)/.tmp/lab/figures
+$(COURSE): requirements.txt pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	if [ $(STAMP) -nt requirements.txt ] && [ $(STAMP) -nt pyproject.toml ]; then :; else \
+		$(BIN)/python -m pip install --quiet -c requirements.txt -e '.[course]'; fi
+	touch $@
+
+lab: $(COURSE)
+	mkdir -p $(LAB_FIGURES)
+	VLMM_FIGURES=$(LAB_FIGURES) $(BIN)/jupyter lab notebooks$(if $(filter 0,$(shell id -u)), --allow-root)
 
 # Strip noise from notebooks but keep outputs and counts (pyro's `make scrub`).
 scrub: $(STAMP)
