@@ -247,17 +247,34 @@ clean:
 # ---- course website -------------------------------------------------------------
 # `make book` renders every notebook with its stored outputs (never executed)
 # into a static site at .tmp/book/html. The sources are copied to .tmp/book/src
-# first, so the build writes nothing into the tree; it always starts afresh (a
+# first (book/'s pages into src/book/, so that their links resolve as in the
+# tree), so the build writes nothing into the tree; it always starts afresh (a
 # few seconds), so no page of a renamed notebook lingers, and it does not depend
-# on the figures' rules, so it never runs a notebook. `make book-check` builds
-# the site, then opens every page in headless Chromium (tools/book_check.py).
-.PHONY: book book-check
+# on the figures' rules, so it never runs a notebook. `make book-student` builds
+# the student edition into .tmp/book-student/html: the same without the worked
+# solutions (book/conf.py's `student` tag turns the links to them into text).
+# `make book-check` builds both, then opens every page in headless Chromium
+# (tools/book_check.py; --student also fails on a solution page or a link to one).
+.PHONY: book book-student book-check
 BOOK := .tmp/book
-book: $(STAMP)
-	rm -rf $(BOOK)/src $(BOOK)/html $(BOOK)/doctrees $(BOOK)/jupyter_execute
-	mkdir -p $(BOOK)/src
-	cp -Rp book/index.md README.md notebooks figures $(BOOK)/src/
-	$(BIN)/sphinx-build -q -W --keep-going -b html -c book -d $(BOOK)/doctrees $(BOOK)/src $(BOOK)/html
+STUDENT_BOOK := .tmp/book-student
+BOOK_PAGES := $(filter-out book/index.md,$(wildcard book/*.md))
+# $(1): the folder to build in; $(2): sphinx-build's tags; $(3): what to leave out of the sources.
+define build_book
+	rm -rf $(1)/src $(1)/html $(1)/doctrees $(1)/jupyter_execute
+	mkdir -p $(1)/src/book
+	cp -Rp book/index.md README.md notebooks figures $(1)/src/
+	cp -p $(BOOK_PAGES) $(1)/src/book/
+	$(if $(3),rm -rf $(addprefix $(1)/src/,$(3)))
+	$(BIN)/sphinx-build -q -W --keep-going -b html -c book $(2) -d $(1)/doctrees $(1)/src $(1)/html
+endef
 
-book-check: book
+book: $(STAMP)
+	$(call build_book,$(BOOK),,)
+
+book-student: $(STAMP)
+	$(call build_book,$(STUDENT_BOOK),-t student,notebooks/solutions)
+
+book-check: book book-student
 	$(BIN)/python tools/book_check.py $(BOOK)/html
+	$(BIN)/python tools/book_check.py --student $(STUDENT_BOOK)/html

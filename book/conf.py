@@ -1,20 +1,30 @@
 """Sphinx configuration of the course website (`make book`).
 
 The Makefile copies ``index.md`` from this folder, ``README.md``,
-``notebooks/`` and ``figures/`` into ``.tmp/book/src``, laid out as in the
-repository root so that the README's relative links and the notebooks' paths
-resolve as they do in the tree, and builds that copy with this folder as the
+``notebooks/`` and ``figures/`` into ``.tmp/book/src``, and this folder's other
+pages (the Replication report, Benchmarks, Using the library) into
+``.tmp/book/src/book``, laid out as in the repository root so that the
+README's and the pages' relative links and the notebooks' paths resolve as
+they do in the tree, and builds that copy with this folder as the
 configuration directory: nothing is read from or written into the tree but
 this folder.
+
+The student edition (``make book-student``: ``sphinx-build -t student``, into
+``.tmp/book-student``) is built from a copy without ``notebooks/solutions/``;
+here its links to the solutions become plain text (:func:`unlink_solutions`)
+and its front page says which edition it is.
 
 Notebooks are rendered with their stored outputs (``nb_execution_mode =
 "off"``). The pages need no network: MathJax 3 is copied from the
 ``django-static-mathjax`` wheel into ``_static/mathjax`` (Sphinx's default loads
 MathJax 4 from a CDN), and ipywidgets' CDN scripts are not added.
 """
+import posixpath
 from pathlib import Path
 
 import mathjax
+from docutils import nodes
+from sphinx import addnodes
 from sphinx.util.fileutil import copy_asset
 
 project = "vlmm"
@@ -23,11 +33,14 @@ html_title = "vlmm: variable length Markov models of behaviour"
 
 extensions = ["myst_nb"]
 root_doc = "index"
-# The course guide (reading order, study and run times), the chapters, and
-# their worked solutions once `notebooks/solutions/` exists; nothing else in
-# notebooks/ (sanitize files) is a page.
-include_patterns = ["index.md", "notebooks/README.md", "notebooks/[0-9][0-9]-*.ipynb",
-                    "notebooks/solutions/*.ipynb"]
+# The course guide (reading order, study and run times), the chapters, the
+# pages of book/, and the worked solutions once `notebooks/solutions/` exists
+# (never in the student edition); nothing else in notebooks/ (sanitize files,
+# a student's own copies in notebooks/mine/) is a page.
+STUDENT = tags.has("student")  # noqa: F821 (Sphinx puts `tags` in this file's namespace)
+include_patterns = ["index.md", "book/*.md", "notebooks/README.md", "notebooks/[0-9][0-9]-*.ipynb"]
+if not STUDENT:
+    include_patterns.append("notebooks/solutions/*.ipynb")
 
 nb_execution_mode = "off"
 nb_merge_streams = True
@@ -74,13 +87,47 @@ notebooks/solutions/*
 
 
 SOLUTIONS_MARKER = "<!-- the solutions' toctree (book/conf.py) -->"
+EDITION_MARKER = "<!-- the edition (book/conf.py) -->"
+SOLUTIONS = "notebooks/solutions"
+STUDENT_NOTE = """
+This is the **student edition**: the worked solutions are left out, so the
+chapters' links to them are plain text. Try the exercises first; your
+lecturer says when the solutions are published.
+"""
+if STUDENT:
+    html_title += " (student edition)"
 
 
 def add_solutions(app, docname, source):
-    if docname == root_doc and any((Path(app.srcdir) / "notebooks" / "solutions").glob("*.ipynb")):
+    if docname != root_doc:
+        return
+    if not STUDENT and any((Path(app.srcdir) / "notebooks" / "solutions").glob("*.ipynb")):
         source[0] = source[0].replace(SOLUTIONS_MARKER, SOLUTIONS_TOCTREE)
+    source[0] = source[0].replace(EDITION_MARKER, STUDENT_NOTE if STUDENT else "")
+
+
+def is_solution(target, docname):
+    """Whether a link's target, written in document ``docname``, is in notebooks/solutions/.
+
+    A link to a missing file keeps the path as written (relative to the document); one to a
+    document is its name.
+    """
+    path = target.split("#")[0]
+    resolved = posixpath.normpath(posixpath.join(posixpath.dirname(docname), path))
+    return any(p == SOLUTIONS or p.startswith(SOLUTIONS + "/") for p in (path, resolved))
+
+
+def unlink_solutions(app, doctree):
+    """In the student edition, a link to a worked solution becomes its text (the page is not there)."""
+    if not STUDENT:
+        return
+    for node in list(doctree.findall(addnodes.pending_xref)) + list(doctree.findall(addnodes.download_reference)):
+        if is_solution(str(node.get("reftarget", "")), app.env.docname):
+            text = f"{node.astext()} (not in the student edition)"
+            node.replace_self(nodes.inline(text, text, classes=["solution-left-out"]))
 
 
 def setup(app):
     app.connect("source-read", add_solutions)
+    app.connect("doctree-read", unlink_solutions)
     app.connect("build-finished", copy_mathjax)

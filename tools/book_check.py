@@ -1,7 +1,8 @@
 """Open every page of the built course website in headless Chromium, as a reader would.
 
-Usage: ``python tools/book_check.py [SITE]`` (``make book-check``; SITE defaults
-to ``.tmp/book/html``, what ``make book`` builds).
+Usage: ``python tools/book_check.py [--student] [SITE]`` (``make book-check``
+runs it on both editions; SITE defaults to ``.tmp/book/html``, what ``make
+book`` builds).
 
 The site is served on 127.0.0.1 from a thread; Debian's Chromium, driven by
 Selenium through Debian's chromedriver (given by path, so Selenium Manager
@@ -17,7 +18,11 @@ per problem, on
   output, a MathJax error, or text outside code that still reads ``$…$``,
   ``$$…$$``, ``\\(…\\)`` or ``\\[…\\]``;
 * a request to anywhere but the local server (the pages must work offline;
-  Chromium is told to resolve no other host, so such a request also fails).
+  Chromium is told to resolve no other host, so such a request also fails);
+* with ``--student`` (the student edition, ``make book-student``): a worked
+  solution in the site (a page, a source or a download under a
+  ``solutions`` folder or named ``*-solutions.*``, or an entry in the search
+  index) or a link to one.
 
 It saves screenshots of the front page and of the first chapter next to SITE
 (``.tmp/book/front-page.png``, ``.tmp/book/chapter.png``).
@@ -193,7 +198,23 @@ def local_file(site, url):
     return path, unquote(parts.fragment)
 
 
-def check(site, browser, server):
+def is_solution(path):
+    """Whether a path or URL path of the site names a worked solution (notebooks/solutions/, *-solutions.*)."""
+    parts = unquote(path).strip("/").split("/")
+    return "solutions" in parts[:-1] or parts[-1].split(".")[0].endswith("-solutions")
+
+
+def solutions_left_in(site):
+    """The student edition's files that are, or list, a worked solution."""
+    found = [f"solution in the student edition: {p.relative_to(site).as_posix()}"
+             for p in sorted(site.rglob("*")) if is_solution(p.relative_to(site).as_posix())]
+    index = site / "searchindex.js"
+    if index.is_file() and "notebooks/solutions" in index.read_text():
+        found.append("solution in the student edition: searchindex.js lists one")
+    return found
+
+
+def check(site, browser, server, student=False):
     from selenium.common.exceptions import TimeoutException
 
     pages = sorted(
@@ -202,7 +223,7 @@ def check(site, browser, server):
     )
     pages.sort(key=lambda p: p != site / "index.html")  # the front page first
     chapter = next((p for p in pages if p.parent.name == "notebooks"), None)
-    problems, ids, links = [], {}, []
+    problems, ids, links, all_links = [], {}, [], []
     counts = {"pages": len(pages), "images": 0, "equations": 0}
     for page in pages:
         name = page.relative_to(site).as_posix()
@@ -229,11 +250,16 @@ def check(site, browser, server):
         problems += [f"{name}: loads a resource from outside the site: {url}" for url in outside]
         ids[page] = set(found["ids"])
         links += [(name, url) for url in found["links"] if url.startswith(server.origin)]
+        all_links += [(name, url) for url in found["links"]]
         if page == site / "index.html":
             screenshot(browser, site.parent / "front-page.png")
         elif page == chapter:
             screenshot(browser, site.parent / "chapter.png")
 
+    if student:
+        problems += solutions_left_in(site)
+        problems += [f"{name}: link to a solution in the student edition: {url.removeprefix(server.origin)}"
+                     for name, url in sorted(set(all_links)) if is_solution(urlsplit(url).path)]
     for name, url in sorted(set(links)):
         target, fragment = local_file(site, url)
         if not target.is_file():
@@ -249,7 +275,10 @@ def check(site, browser, server):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("site", nargs="?", type=Path, default=ROOT / ".tmp" / "book" / "html")
-    site = parser.parse_args().site.resolve()
+    parser.add_argument("--student", action="store_true",
+                        help="the student edition: also fail on a worked solution or a link to one")
+    args = parser.parse_args()
+    site = args.site.resolve()
     chromium, driver = find_browser()
     if not (site / "index.html").is_file():
         sys.exit(f"book-check: {site}/index.html not found: run `make book` first")
@@ -259,7 +288,7 @@ def main():
     with tempfile.TemporaryDirectory() as profile:
         browser = start_browser(chromium, driver, profile)
         try:
-            problems, counts = check(site, browser, server)
+            problems, counts = check(site, browser, server, student=args.student)
         finally:
             browser.quit()
             server.shutdown()
@@ -267,7 +296,8 @@ def main():
     summary = ", ".join(f"{n} {what}" for what, n in counts.items())
     for problem in problems:
         print(f"book-check: {problem}")
-    print(f"book-check: {summary}; screenshots in {site.parent}")
+    edition = " (student edition: no solutions)" if args.student else ""
+    print(f"book-check: {summary}{edition}; screenshots in {site.parent}")
     if problems:
         sys.exit(f"book-check: {len(problems)} problem(s)")
     print("book-check: every page passed")
