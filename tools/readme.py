@@ -1,15 +1,22 @@
-"""Keep the README's generated blocks equal to the files that generate them.
+"""Keep the generated blocks of the README and the site's pages equal to the files that generate them.
 
-``python tools/readme.py`` (``make readme``) replaces the text between
-``<!-- name:start -->`` and ``<!-- name:end -->`` in README.md and
-notebooks/README.md: the gallery (figures, the paper's captions, and the
-verdicts and numbers read from ``figures/table_paper_vs_replication.csv``),
-the paper-versus-replication table, and the benchmark and timing tables
-(:data:`FILES`). A missing source is an error naming the file and the command
-that writes it, never an empty block. :func:`blocks_in_sync` is what the tests
-check, so no result in either document is typed by hand.
+``python tools/readme.py`` (``make readme``; ``make figures`` runs it last)
+replaces the text between ``<!-- name:start -->`` and ``<!-- name:end -->`` in
+each of :data:`DOCUMENTS`: README.md (the gallery's linked thumbnails and the
+verdict summary, read from ``figures/table_paper_vs_replication.csv``), the
+course guide ``notebooks/README.md`` (its timings), and the course website's
+pages ``book/report.md`` (the gallery with every claim's numbers, the
+paper-versus-replication table, portability) and ``book/benchmarks.md`` (the
+benchmark and timing tables, :data:`FILES`). A missing source is an error
+naming the file and the command that writes it, never an empty block.
+:func:`blocks_in_sync` is what the tests check, so no result in any of them is
+typed by hand. Links in a block are written relative to the document that
+holds it, so they work on GitHub and in the site (``make book`` copies the
+pages into the same layout).
 """
+import os
 import re
+from pathlib import Path
 
 import pandas as pd
 
@@ -17,8 +24,11 @@ from vlmm import _io
 from vlmm.paths import COMMITTED_FIGURES, ROOT
 
 README = ROOT / "README.md"
-# The documents with generated blocks: the README, and the notebooks' guide (its timings).
-DOCUMENTS = (README, ROOT / "notebooks" / "README.md")
+GUIDE = ROOT / "notebooks" / "README.md"
+# The course website's pages with generated blocks (book/index.md includes the README's).
+REPORT = ROOT / "book" / "report.md"
+BENCHMARKS = ROOT / "book" / "benchmarks.md"
+DOCUMENTS = (README, GUIDE, REPORT, BENCHMARKS)
 # Each block's source, and the command that writes it.
 FILES = {
     "table": COMMITTED_FIGURES / "table_paper_vs_replication.md",
@@ -30,8 +40,10 @@ FILES = {
     "portability": ROOT / "bench" / "portability.md",
     "arm64": ROOT / "bench" / "arm64.md",
 }
-MADE_BY = {"table": "make figures", "gallery": "make figures", "portability": "make portability-report",
-           "arm64": "tools/emulated_arm64.sh"}  # the rest: make bench
+# The blocks made from the table (figures/table_paper_vs_replication.csv) rather than copied from a file.
+FROM_TABLE = ("gallery", "thumbnails", "verdicts")
+MADE_BY = {"table": "make figures", **{name: "make figures" for name in FROM_TABLE},
+           "portability": "make portability-report", "arm64": "tools/emulated_arm64.sh"}  # the rest: make bench
 # (figure, the paper's caption, what it shows, table rows to summarise (quantity prefix), notebooks)
 GALLERY = [
     ("fig01a_shape_representation.png", "Fig. 1(a) Spline-based shape representation",
@@ -80,6 +92,43 @@ GALLERY = [
     ("fig00_pfsa.png", "(primer)", "A VLMM as an automaton, on a toy routine.", None, ["00"]),
 ]
 NOTEBOOKS = {p.name[:2]: p.name for p in (ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb")}
+# The README's thumbnails: a short caption for each figure of GALLERY, three to a row.
+SHORT = {
+    "fig01a_shape_representation.png": "**Fig. 1(a)** the tracked shape",
+    "fig01b_routine_2d.png": "**Fig. 1(b)** the 2-D routine",
+    "fig02_routine_3d.png": "**Fig. 2** the 3-D routine",
+    "fig03_memory_histograms.png": "**Fig. 3** memory lengths, prototype VLMM",
+    "fig04_prediction_error.png": "**Fig. 4** prediction error, prototype VLMM",
+    "fig05_hierarchical_model.png": "**Fig. 5** a hierarchical model",
+    "fig06_synthesized_humanoid.png": "**Fig. 6** a synthetic humanoid",
+    "fig07_extrapolation.png": "**Fig. 7** extrapolation",
+    "fig08_memory_histograms_structured.png": "**Fig. 8** memory lengths, structured model",
+    "fig09_synthesis_strips.png": "**Fig. 9** synthetic routines",
+    "fig10_prediction_error_structured.png": "**Fig. 10** prediction error, structured model",
+    "regularity.png": "the regularity control (beyond the paper)",
+    "fig11_selection_epsilon.png": "choosing ε and N (beyond the paper)",
+    "fig14_real_motion.png": "real motion capture (beyond the paper)",
+    "fig12_recognition.png": "recognition (beyond the paper)",
+    "fig13_occlusion.png": "filling occlusions (beyond the paper)",
+    "fig00_pfsa.png": "the primer's automaton",
+}
+COLUMNS = 3
+# The verdict summary: the table's rows for each claim (quantity prefix), and its title.
+CLAIMS = [
+    ("fig4 ", "Fig. 4, the VLMM against a first-order model"),
+    ("fig9 ", "Fig. 9, the movements in the right order"),
+    ("fig10 ", "Fig. 10, the structured model against the prototype VLMM"),
+    ("real motion: ", "Real motion capture (beyond the paper)"),
+    ("recognition: ", "Recognition (beyond the paper)"),
+    ("tracking help: ", "Help for tracking (beyond the paper)"),
+]
+
+
+def _table():
+    source = COMMITTED_FIGURES / "table_paper_vs_replication.csv"
+    if not source.exists():
+        raise _missing("gallery", source)
+    return pd.read_csv(source, dtype=str)
 
 
 def _summary(table, prefix):
@@ -98,26 +147,77 @@ def _missing(name, path):
                              f"`{command}` writes it")
 
 
-def gallery():
-    source = COMMITTED_FIGURES / "table_paper_vs_replication.csv"
-    if not source.exists():
-        raise _missing("gallery", source)
-    table = pd.read_csv(source, dtype=str)
+def _figure(fig, name):
+    if not (COMMITTED_FIGURES / fig).exists():
+        raise _missing(name, COMMITTED_FIGURES / fig)
+    return fig
+
+
+def _links(notebooks, base):
+    return ", ".join(f"[{n}]({base}notebooks/{NOTEBOOKS[n]})" for n in notebooks if n in NOTEBOOKS)
+
+
+def _plain(text):
+    """Markdown to text for an image's alt text: links become their text, and nothing closes the brackets."""
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", text)
+    return text.replace("[", "(").replace("]", ")").replace("|", "/").replace("*", "")
+
+
+def gallery(base=""):
+    """Every figure beside the paper's caption, what it shows and each claim's verdict with its numbers."""
+    table = _table()
     lines = ["| | Paper's caption | What it shows; the claim on our data | Notebook |",
              "|---|---|---|---|"]
     for fig, caption, shows, prefix, notebooks in GALLERY:
-        if not (COMMITTED_FIGURES / fig).exists():
-            raise _missing("gallery", COMMITTED_FIGURES / fig)
+        _figure(fig, "gallery")
         claim = _summary(table, prefix) if prefix else ""
-        links = ", ".join(f"[{n}](notebooks/{NOTEBOOKS[n]})" for n in notebooks if n in NOTEBOOKS)
-        lines.append(f"| ![](figures/{fig}) | {caption} | {shows}{claim} | {links} |")
+        shows = re.sub(r"\]\((figures/)", rf"]({base}\1", shows)
+        lines.append(f"| ![{_plain(caption)}]({base}figures/{fig}) | {caption} | {shows}{claim} | "
+                     f"{_links(notebooks, base)} |")
     return "\n".join(lines) + "\n"
 
 
-def block(name):
-    """The generated text of one block, from its source (a missing source is an error, never an empty block)."""
-    if name == "gallery":
-        return gallery()
+def thumbnails(base=""):
+    """The gallery as thumbnails, each a link to its full-size figure, with a short caption and its notebooks."""
+    cells = []
+    for fig, caption, shows, _, notebooks in GALLERY:
+        path = f"{base}figures/{_figure(fig, 'thumbnails')}"
+        alt = _plain(caption if not caption.startswith("(") else shows)
+        cells.append(f"[![{alt}]({path})]({path})<br>{SHORT[fig]} · {_links(notebooks, base)}")
+    cells += [""] * (-len(cells) % COLUMNS)
+    rows = [cells[i:i + COLUMNS] for i in range(0, len(cells), COLUMNS)]
+    lines = ["|" + " |" * COLUMNS, "|" + "---|" * COLUMNS]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def verdicts(base=""):
+    """A few lines: each claim's verdicts by data set, and how many of the other rows match the paper."""
+    table = _table()
+    lines, claimed = [], pd.Series(False, index=table.index)
+    for prefix, title in CLAIMS:
+        rows = table["quantity"].str.startswith(prefix)
+        claimed |= rows
+        parts = []
+        for dataset, group in table[rows].groupby("dataset", sort=False):
+            items = ", ".join(f"{r.quantity.removeprefix(prefix).strip(' :,')} **{r.verdict}**"
+                              for r in group.itertuples())
+            parts.append(f"{dataset}: {items}")
+        if parts:
+            lines.append(f"- **{title}:** " + "; ".join(parts) + ".")
+    rest = table.loc[~claimed, "verdict"].value_counts(sort=False)
+    counts = ", ".join(f"{n} **{verdict}**" for verdict, n in rest.items())
+    lines.append(f"- **The settings and the models' sizes** (the other {int(rest.sum())} rows): {counts}.")
+    return "\n".join(lines) + "\n"
+
+
+def block(name, base=""):
+    """The generated text of one block, from its source (a missing source is an error, never an empty block).
+
+    ``base`` is the path from the document holding the block to the repository's root ("" or "../").
+    """
+    if name in FROM_TABLE:
+        return {"gallery": gallery, "thumbnails": thumbnails, "verdicts": verdicts}[name](base)
     path = FILES[name]
     if not path.exists():
         raise _missing(name, path)
@@ -125,7 +225,7 @@ def block(name):
     if name == "bench":
         if "## Fit time" in text:  # the results file's own title and intro stay there
             text = text[text.index("## Fit time"):]
-        text = text.replace("## ", "#### ")
+        text = text.replace("## ", "### ")  # under the Benchmarks page's section
     return text
 
 
@@ -133,24 +233,30 @@ def _pattern(name):
     return re.compile(rf"(<!-- {name}:start -->\n)(.*?)(<!-- {name}:end -->)", re.S)
 
 
-def render(text):
-    """Document text with every generated block it holds replaced by its source."""
-    unknown = set(re.findall(r"<!-- (\S+):start -->", text)) - {"gallery", *FILES}
+def render(text, doc=None):
+    """Document text with every generated block it holds replaced by its source.
+
+    ``doc`` is the document's path: the blocks' links are written relative to its folder (the root by default).
+    """
+    unknown = set(re.findall(r"<!-- (\S+):start -->", text)) - {*FROM_TABLE, *FILES}
     if unknown:
-        raise ValueError(f"unknown generated blocks {sorted(unknown)}: the blocks are gallery, {', '.join(FILES)}")
-    for name in ["gallery", *FILES]:
+        raise ValueError(f"unknown generated blocks {sorted(unknown)}: the blocks are "
+                         f"{', '.join([*FROM_TABLE, *FILES])}")
+    base = "" if doc is None else Path(os.path.relpath(ROOT, Path(doc).parent)).as_posix() + "/"
+    base = "" if base == "./" else base
+    for name in [*FROM_TABLE, *FILES]:
         pattern = _pattern(name)
         if pattern.search(text):
-            content = block(name)
+            content = block(name, base)
             text = pattern.sub(lambda m: m.group(1) + content + m.group(3), text)
     return text
 
 
 def blocks_in_sync():
-    return all(render(doc.read_text()) == doc.read_text() for doc in DOCUMENTS if doc.exists())
+    return all(render(doc.read_text(), doc) == doc.read_text() for doc in DOCUMENTS if doc.exists())
 
 
 if __name__ == "__main__":
     for doc in DOCUMENTS:
         if doc.exists():
-            _io.write_text(doc, render(doc.read_text()))
+            _io.write_text(doc, render(doc.read_text(), doc))
