@@ -305,6 +305,56 @@ def choose_memory(key_sequences, n_keys, epsilon, candidates=MEMORY_CANDIDATES, 
     return model, table[["N", "bits_per_key"]].reset_index(drop=True)
 
 
+def template_likelihood(costs):
+    """Equation 14: P(O_t | α_ij^l) = 1 - c_t(i, j, l) / Σ_q,r c_t(i, q, r).
+
+    Parameters
+    ----------
+    costs : ndarray, shape (n_candidates,)
+        c_t of every template leaving the last key k_i.
+
+    Returns
+    -------
+    ndarray, shape (n_candidates,)
+        The likelihoods; 1 each when there is a single candidate or every cost
+        is zero (where equation 14 would give 0 or 0/0).
+    """
+    costs = np.asarray(costs, float)
+    if costs.size == 1:
+        return np.ones(1)
+    total = costs.sum()
+    return 1.0 - costs / total if total > 0 else np.ones(costs.size)
+
+
+def template_posterior(like, prior, theta=0.0):
+    """Equation 13: P(α_ij^l | O_t, s k_i) ∝ P(O_t | α_ij^l) P_Mk(α_ij^l | s k_i), normalised.
+
+    Parameters
+    ----------
+    like : ndarray, shape (n_candidates,)
+        P(O_t | α_ij^l) (equation 14, :func:`template_likelihood`).
+    prior : ndarray, shape (n_candidates,)
+        P_Mk(α_ij^l | s k_i) = P(α_ij^l) P_Mk(k_j | s k_i) (equation 12).
+    theta : float
+        θ: when the largest unnormalised posterior is below it (an unseen
+        event), the history is dropped and the likelihood alone decides.
+
+    Returns
+    -------
+    post : ndarray, shape (n_candidates,)
+        Sums to one.
+    fallback : bool
+        True when θ made the likelihood alone decide.
+    """
+    post = like * prior
+    if post.max() < theta:
+        post = like.copy()
+        if post.sum() == 0:
+            post = np.ones(like.size)
+        return post / post.sum(), True
+    return post / post.sum(), False
+
+
 def spacing(vectors):
     """The median distance from each vector to its nearest other one: the scale of the prototype grid."""
     d = cdist(vectors, vectors)
@@ -693,21 +743,12 @@ class StructuredModel(BehaviourModel):
         if costs.shape != cand.shape:
             raise ValueError(f"costs must have one value per template leaving key {key} ({cand.size}), "
                              f"got shape {costs.shape}")
-        if cand.size == 1:
-            like = np.ones(1)
-        elif self.likelihood == "softmin":
+        if self.likelihood == "softmin" and cand.size > 1:
             like = np.exp(-(costs - costs.min()) / (self.temperature * self._scale))
         else:
-            total = costs.sum()
-            like = 1.0 - costs / total if total > 0 else np.ones(cand.size)
+            like = template_likelihood(costs)
         prior = self._tpl.prob[cand] * self._key_probs[state][self._tpl.to_key[cand]]
-        post = like * prior
-        if post.max() < self.theta:
-            post = like.copy()
-            if post.sum() == 0:
-                post = np.ones(cand.size)
-            return post / post.sum(), True
-        return post / post.sum(), False
+        return template_posterior(like, prior, self.theta)
 
     def key_probs(self, state):
         """P_Mk(k_j | s k_i) of every key k_j from a state of M_k, as equation 12 uses it (``key_prior``)."""
