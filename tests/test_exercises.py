@@ -3,9 +3,11 @@
 Running the solutions is strict nbval's job (they are notebooks like the
 chapters); these tests check, without a kernel, that the material is wired
 together: each chapter 00-06 and 09 ends with its exercises and links its solution
-notebook, each solution checks its answers with asserts on computed values
-and has stored outputs for nbval to compare, and none of them stores a widget
-(whose repr and model id change from run to run).
+notebook, each core chapter (00-06) has an exercise in which the student
+implements a piece of the method, checked by :mod:`vlmm.course`, each
+solution checks its answers with asserts on computed values and has stored
+outputs for nbval to compare, and none of them stores a widget (whose repr
+and model id change from run to run).
 """
 import ast
 import inspect
@@ -43,7 +45,34 @@ def test_chapter_ends_with_exercises_after_its_departures(chapter):
     exercises = text[-1]
     assert exercises.startswith("## Exercises") and departures[-1] < len(text) - 1
     items = re.findall(r"^(\d+)\. \*\*", exercises, flags=re.MULTILINE)
-    assert 2 <= len(items) <= 4 and items == [str(i + 1) for i in range(len(items))]
+    assert 2 <= len(items) <= 5 and items == [str(i + 1) for i in range(len(items))]
+
+
+def code(nb):
+    return ["".join(c.source) for c in nb.cells if c.cell_type == "code"]
+
+
+@pytest.mark.parametrize("chapter", [p for p in CHAPTERS if p.name < "07"], ids=lambda p: p.stem)
+def test_core_chapter_has_a_graded_exercise_its_solution_passes(chapter):
+    """An "Implement it" exercise: a skeleton to fill in, its checker called safely, the solution checked by it."""
+    from vlmm import course
+    nb = read(chapter)
+    checker = re.search(r"^\d+\. \*\*Implement it: .*?`(check_\w+)\((\w+)\)`", markdown(nb)[-1],
+                        re.MULTILINE | re.DOTALL)
+    assert checker, "the exercises have no 'Implement it' item naming its checker"
+    check, function = checker.groups()
+    assert check in course.__all__
+    cells = code(nb)
+    skeleton = [c for c in cells if f"def {function}(" in c]
+    assert len(skeleton) == 1 and "raise NotImplementedError" in skeleton[0]
+    assert f"from vlmm.course import {check}" in skeleton[0]
+    call = [c for c in cells if f"{check}({function})" in c]
+    assert call and "except NotImplementedError:" in call[0], "the chapter's call of the checker must not fail"
+    solution = read(NOTEBOOKS / "solutions" / f"{chapter.stem}-solutions.ipynb")
+    answer = [c for c in solution.cells if c.cell_type == "code" and f"{check}({function})" in c.source]
+    assert len(answer) == 1 and f"def {function}(" in answer[0].source
+    printed = "".join(o.get("text", "") for o in answer[0].outputs)
+    assert f"{function}: all 20 hidden cases pass." in printed, "execute the solution: its checker must pass"
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)
@@ -101,10 +130,28 @@ def bad_calls(text, scope):
     return bad
 
 
+def unimported_calls(text, scope):
+    """Calls in the text's code spans of a name vlmm exports that the chapter never imports (a NameError)."""
+    import vlmm
+    return [f"`{span}`: {name}" for span in re.findall(r"`([^`]+)`", text) for name in CALL.findall(span)
+            if name.split(".")[0] in vlmm.__all__ and name.split(".")[0] not in scope]
+
+
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)
 def test_every_call_an_exercise_names_exists(chapter):
     nb = read(chapter)
-    assert not bad_calls(markdown(nb)[-1], imported_names(nb))
+    scope = imported_names(nb)
+    assert not bad_calls(markdown(nb)[-1], scope)
+    defined = {node.name for c in code(nb)
+               for node in ast.walk(ast.parse("\n".join(line for line in c.splitlines()
+                                                        if not line.startswith(("%", "!")))))
+               if isinstance(node, ast.FunctionDef)}
+    assert not unimported_calls(markdown(nb)[-1], scope.keys() | defined)
+
+
+def test_a_call_of_a_name_the_chapter_does_not_import_is_caught():
+    text = "(or a new cell with `VLMM(20, eps).fit(tokens, n_symbols=71)`, `PrototypeVLMM(max_memory=5)`)"
+    assert unimported_calls(text, {"PrototypeVLMM": object}) == ["`VLMM(20, eps).fit(tokens, n_symbols=71)`: VLMM"]
 
 
 def test_a_call_of_a_module_or_a_missing_function_is_caught():
