@@ -33,6 +33,8 @@ export NPY_DISABLE_CPU_FEATURES ?= X86_V4 AVX512_ICL AVX512_SPR
 endif
 
 LIB := $(wildcard vlmm/*.py vlmm/*/*.py)
+# The course's checkers (vlmm/course) feed the chapters, not the replicate study.
+STUDY_LIB := $(filter-out vlmm/course/%,$(LIB))
 SYNTH := $(wildcard vlmm/data/*.py)
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]-*.ipynb))
 SOLUTIONS := $(sort $(wildcard notebooks/solutions/*.ipynb))
@@ -120,7 +122,7 @@ calibration: | $(STAMP)
 # The replicate study in both conditions (vlmm/claims.py), a script rather than a notebook: it runs its
 # replicates in parallel processes.
 CLAIMS := figures/claims.csv figures/replicates.csv figures/monte_carlo.csv
-$(CLAIMS) &: $(DATA) $(LIB) $(CALIBRATED) | $(STAMP)
+$(CLAIMS) &: $(DATA) $(STUDY_LIB) $(CALIBRATED) | $(STAMP)
 	$(BIN)/python -m vlmm.claims
 	touch $(CLAIMS)
 
@@ -166,7 +168,7 @@ FIGURES := $(CLAIMS) $(FIG06) $(FIG05) $(FIG08) $(FIG09) $(FIG10) $(FIG03) $(FIG
 	$(FIG01) $(FIG00) $(FIG07)
 # The README's generated blocks (tools/readme.py) are made from the table and the benchmark files, so
 # `make figures` leaves them in sync with what it wrote, and `make test` after it passes.
-READMES := README.md notebooks/README.md
+READMES := README.md notebooks/README.md book/report.md book/benchmarks.md
 $(READMES) &: $(FIG07) $(wildcard bench/*.md) tools/readme.py | $(STAMP)
 	$(BIN)/python tools/readme.py
 	touch $(READMES)

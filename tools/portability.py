@@ -334,7 +334,7 @@ def fragility(scratch, before, keep_before=False):
 
 # ---- measure -------------------------------------------------------------------------------------------
 
-OUTPUTS = ("figures", "notebooks", "synthetic_data", "README.md")
+OUTPUTS = ("figures", "notebooks", "synthetic_data", "README.md", "book")
 
 
 def restore(tree):

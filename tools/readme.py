@@ -106,7 +106,7 @@ SHORT = {
     "fig08_memory_histograms_structured.png": "**Fig. 8** memory lengths, structured model",
     "fig09_synthesis_strips.png": "**Fig. 9** synthetic routines",
     "fig10_prediction_error_structured.png": "**Fig. 10** prediction error, structured model",
-    "regularity.png": "the regularity control (beyond the paper)",
+    "calibration.png": "the calibration of the performer (beyond the paper)",
     "fig11_selection_epsilon.png": "choosing ε and N (beyond the paper)",
     "fig14_real_motion.png": "real motion capture (beyond the paper)",
     "fig12_recognition.png": "recognition (beyond the paper)",
