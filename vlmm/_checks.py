@@ -72,6 +72,13 @@ def check_array(a, name, ndim=None, shape=None, finite=True):
     """A float array with the given number of dimensions, no NaN or infinity."""
     if isinstance(a, (str, bytes)):
         raise TypeError(f"{name} must be an array of numbers, got a string")
+    kind = getattr(getattr(a, "dtype", None), "kind", "")
+    if kind == "O" and not all(isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_)) for x in a.flat):
+        raise TypeError(f"{name} must be an array of numbers, got an object array holding other things")
+    if kind == "c":
+        raise TypeError(f"{name} must be real, got complex dtype {a.dtype} (its imaginary part would be lost)")
+    if kind in ("U", "S"):
+        raise TypeError(f"{name} must be an array of numbers, got dtype {a.dtype}")
     try:
         arr = np.asarray(a, dtype=float)
     except (TypeError, ValueError) as exc:
