@@ -82,7 +82,7 @@ def test_bvh_bad_files(tmp_path):
         motion.read_bvh(tmp_path / "x.bvh")
     text = write_bvh(tmp_path).read_text()
     (tmp_path / "short.bvh").write_text(text.replace("1 2 3 ", ""))
-    with pytest.raises(ValueError, match="expected 2 frames of 9 channels"):
+    with pytest.raises(ValueError, match="line 20 has 6 numbers, not the 9 channels"):
         motion.read_bvh(tmp_path / "short.bvh")
     with pytest.raises(ValueError, match="units"):
         motion.read_bvh(write_bvh(tmp_path), units="furlong")

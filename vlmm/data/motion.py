@@ -22,6 +22,7 @@ kinematics vectorised over frames is thirty lines with
 ``scipy.spatial.transform.Rotation``; on the "acting" recording it agrees with
 ``bvhtools`` to 1e-15 m.
 """
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +37,9 @@ from .._checks import check_array, check_float, check_index_array
 # pose gives the same configuration in every recording.
 SCALE = 2.8
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+# Coordinates beyond a kilometre are no capture volume: corrupted bytes or a
+# wrong unit. The readers refuse them rather than return them.
+MAX_METRES = 1e3
 EVENT_DTYPE = np.dtype([("label", "U32"), ("context", "U16"), ("time", "f8"), ("frame", "i8")])
 
 
@@ -88,6 +92,31 @@ def _to_metres(units):
     if units not in UNITS:
         raise ValueError(f"units must be one of {sorted(UNITS)}, got {units!r}")
     return UNITS[units]
+
+
+# ---------------------------------------------------------------- files
+def _check_file(path):
+    """``path`` as a Path to an existing, non-empty regular file (a directory or a pipe could block a reader)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or path, got {type(path).__name__} {path!r}")
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"{path} does not exist")
+    if path.is_dir():
+        raise ValueError(f"{path} is a directory, not a file")
+    if not path.is_file():
+        raise ValueError(f"{path} is not a regular file")
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path} is empty")
+    return path
+
+
+def _check_magnitude(path, X):
+    """Refuse coordinates beyond :data:`MAX_METRES`: corrupted bytes or a wrong unit, not a capture."""
+    finite = np.abs(X[np.isfinite(X)])
+    if finite.size and finite.max() > MAX_METRES:
+        raise ValueError(f"{path} has coordinates up to {finite.max():.3g} m, beyond {MAX_METRES:g} m: "
+                         "corrupted data or the wrong units")
 
 
 # ---------------------------------------------------------------- C3D
@@ -185,42 +214,29 @@ def read_bvh(path, units="cm", end_sites=False):
         (BVH is usually y-up: pass ``up="y"`` to :func:`from_positions`),
         ``parents`` (n_joints,). ``fps`` is 1 / Frame Time, which files round
         (0.033333 s gives 30.0003).
+
+    Raises
+    ------
+    ValueError
+        If the file is missing or not text, or its hierarchy or MOTION
+        section is malformed; the message names the file and the line. Every
+        row must hold exactly the channels the hierarchy declares, as many
+        rows as 'Frames:' says, all finite.
     """
     scale = _to_metres(units)
-    text = Path(path).read_text()
-    head, found, body = text.partition("MOTION")
-    if not found or "ROOT" not in head:
-        raise ValueError(f"{path} is not a BVH file (no ROOT or no MOTION section)")
-    names, parents, offsets, channels, is_end, stack = [], [], [], [], [], []
-    tokens = iter(head.split())
-    for tok in tokens:
-        if tok in ("ROOT", "JOINT", "End"):
-            name = next(tokens)  # "Site" after "End"
-            names.append(f"{names[stack[-1]]}_end" if tok == "End" else name)
-            is_end.append(tok == "End")
-            parents.append(stack[-1] if stack else -1)
-            offsets.append(np.zeros(3))
-            channels.append(())
-        elif tok == "{":
-            stack.append(len(names) - 1)
-        elif tok == "}":
-            stack.pop()
-        elif tok == "OFFSET":
-            offsets[stack[-1]] = np.array([float(next(tokens)) for _ in range(3)])
-        elif tok == "CHANNELS":
-            channels[stack[-1]] = tuple(next(tokens) for _ in range(int(next(tokens))))
-    words = body.split()
+    path = _check_file(path)
     try:
-        n_frames = int(words[words.index("Frames:") + 1])
-        frame_time = float(words[words.index("Time:") + 1])
-        values = np.array(words[words.index("Time:") + 2:], float)
-    except (ValueError, IndexError):
-        raise ValueError(f"{path}: the MOTION section needs 'Frames:', 'Frame Time:' and numbers") from None
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path} is not a BVH file (it is not text: {exc.reason} at byte {exc.start})") from None
+    # The hierarchy ends at the line that is the keyword MOTION alone: a joint
+    # named "MOTIONsensor" (or "MOTION") must not end it.
+    motion = next((i for i, line in enumerate(lines) if line.strip() == "MOTION"), None)
+    if motion is None or not any(line.split()[:1] == ["ROOT"] for line in lines[:motion]):
+        raise ValueError(f"{path} is not a BVH file (no ROOT or no MOTION section)")
+    names, parents, offsets, channels, is_end = _bvh_hierarchy(path, lines[:motion])
     n_channels = sum(len(c) for c in channels)
-    if n_frames < 1 or values.size != n_frames * n_channels or frame_time <= 0:
-        raise ValueError(f"{path}: expected {n_frames} frames of {n_channels} channels and a positive "
-                         f"frame time, got {values.size} numbers and frame time {frame_time}")
-    values = values.reshape(n_frames, n_channels)
+    n_frames, frame_time, values = _bvh_motion(path, lines, motion, n_channels)
     P, R = np.zeros((n_frames, len(names), 3)), [None] * len(names)
     start = 0
     for j, chans in enumerate(channels):
@@ -235,11 +251,118 @@ def read_bvh(path, units="cm", end_sites=False):
                 t[:, "xyz".index(c[0].lower())] = cols[:, k] * scale
         p = parents[j]
         P[:, j], R[j] = (t, local) if p < 0 else (P[:, p] + R[p].apply(t), R[p] * local)
+    _check_magnitude(path, P)
     parents = np.array(parents)
     keep = ~np.array(is_end) | end_sites
     new_index = np.cumsum(keep) - 1
     return Recording(P[:, keep], 1.0 / frame_time, tuple(n for n, k in zip(names, keep) if k), units,
                      np.where(parents[keep] < 0, -1, new_index[parents[keep]]))
+
+
+BVH_CHANNELS = {f"{axis}{kind}" for axis in "xyz" for kind in ("position", "rotation")}
+
+
+def _bvh_hierarchy(path, lines):
+    """Joints from the HIERARCHY lines: names, parents, OFFSETs, channel names and which are End Sites."""
+    # ``pending``: a joint is declared and its "{" not yet seen.
+    names, parents, offsets, channels, is_end, stack, pending = [], [], [], [], [], [], False
+    for no, line in enumerate(lines, 1):
+        words = line.split()
+        key, args = (words[0], [w for w in words[1:] if w not in "{}"]) if words else ("", [])
+        if key in ("ROOT", "JOINT", "End"):
+            if not args:
+                raise ValueError(f"{path}: line {no}: {key} needs a name")
+            if key != "ROOT" and not stack:
+                raise ValueError(f"{path}: line {no}: {key} {args[0]} is outside any ROOT")
+            names.append(f"{names[stack[-1]]}_end" if key == "End" else " ".join(args))
+            is_end.append(key == "End")
+            parents.append(stack[-1] if stack else -1)
+            offsets.append(np.zeros(3))
+            channels.append(())
+            pending = True
+        elif key == "OFFSET" and stack:
+            try:
+                offsets[stack[-1]] = np.array([float(w) for w in args])
+            except ValueError:
+                offsets[stack[-1]] = np.zeros(0)
+            if offsets[stack[-1]].shape != (3,) or not np.isfinite(offsets[stack[-1]]).all():
+                raise ValueError(f"{path}: line {no}: OFFSET needs three finite numbers, got {' '.join(args)!r}")
+        elif key == "CHANNELS" and stack:
+            if not args or not args[0].isdigit():
+                raise ValueError(f"{path}: line {no}: CHANNELS needs a count, got {' '.join(args)!r}")
+            if int(args[0]) != len(args) - 1:
+                raise ValueError(f"{path}: line {no}: CHANNELS {args[0]} lists {len(args) - 1} channels")
+            unknown = [c for c in args[1:] if c.lower() not in BVH_CHANNELS]
+            if unknown:
+                raise ValueError(f"{path}: line {no}: unknown channel {unknown[0]!r}")
+            channels[stack[-1]] = tuple(args[1:])
+        elif key not in ("HIERARCHY", "{", "}", ""):
+            raise ValueError(f"{path}: line {no}: unexpected {key!r} in the HIERARCHY section")
+        for w in words:
+            if w == "{":
+                if not pending:
+                    raise ValueError(f"{path}: line {no}: unbalanced braces (a '{{' that opens no joint)")
+                stack.append(len(names) - 1)
+                pending = False
+            elif w == "}":
+                if not stack:
+                    raise ValueError(f"{path}: line {no}: unbalanced braces (a '}}' that closes nothing)")
+                stack.pop()
+    if stack or pending:
+        raise ValueError(f"{path}: unbalanced braces ({len(stack)} joints still open at MOTION)")
+    joints = [n for n, end in zip(names, is_end) if not end]
+    twice = sorted({n for n in joints if joints.count(n) > 1})
+    if twice:
+        raise ValueError(f"{path}: joint name {twice[0]!r} appears twice")
+    return names, parents, offsets, channels, is_end
+
+
+def _bvh_motion(path, lines, motion, n_channels):
+    """Frames, Frame Time and the values (n_frames, n_channels) of the MOTION section after line ``motion``."""
+    rest = [(no, line) for no, line in enumerate(lines[motion + 1:], motion + 2) if line.strip()]
+    fields = [line.partition(":") for _, line in rest[:2]]
+    fields = [(" ".join(key.split()), value.split()) for key, _, value in fields]
+    if not fields or fields[0][0] != "Frames":
+        raise ValueError(f"{path}: no 'Frames:' line after MOTION")
+    if len(fields[0][1]) != 1 or not fields[0][1][0].isdigit():
+        raise ValueError(f"{path}: 'Frames:' must be followed by a whole number, got {' '.join(fields[0][1])!r}")
+    n_frames = int(fields[0][1][0])
+    if len(fields) < 2 or fields[1][0] != "Frame Time":
+        raise ValueError(f"{path}: no 'Frame Time:' line after 'Frames:'")
+    if len(fields[1][1]) != 1 or not _is_number(fields[1][1][0]):
+        raise ValueError(f"{path}: Frame Time must be a number, got {' '.join(fields[1][1])!r}")
+    frame_time = float(fields[1][1][0])
+    if not frame_time > 0 or not np.isfinite(frame_time):
+        raise ValueError(f"{path}: Frame Time must be positive, got {frame_time}")
+    if n_frames == 0:
+        raise ValueError(f"{path} has no frames ('Frames: 0')")
+    rows = [(no, line.split()) for no, line in rest[2:]]
+    for no, words in rows:
+        if len(words) != n_channels:
+            raise ValueError(f"{path}: line {no} has {len(words)} numbers, not the {n_channels} channels "
+                             "its hierarchy declares")
+    if len(rows) != n_frames:
+        raise ValueError(f"{path}{' is truncated' if len(rows) < n_frames else ''}: 'Frames: {n_frames}' but "
+                         f"{len(rows)} rows of numbers")
+    try:
+        values = np.array([w for _, words in rows for w in words], float)
+    except ValueError:
+        no, w = next((no, w) for no, words in rows for w in words if not _is_number(w))
+        raise ValueError(f"{path}: line {no}: {w!r} is not a number") from None
+    values = values.reshape(n_frames, n_channels)
+    bad = np.argwhere(~np.isfinite(values))
+    if bad.size:
+        (row, col), = bad[:1]
+        raise ValueError(f"{path}: line {rows[row][0]}: value {col + 1} is {values[row, col]}, not finite")
+    return n_frames, frame_time, values
+
+
+def _is_number(word):
+    try:
+        np.float64(word)
+        return True
+    except ValueError:
+        return False
 
 
 # ---------------------------------------------------- positions to C_t
