@@ -23,6 +23,7 @@ kinematics vectorised over frames is thirty lines with
 ``bvhtools`` to 1e-15 m.
 """
 import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -120,8 +121,101 @@ def _check_magnitude(path, X):
 
 
 # ---------------------------------------------------------------- C3D
+def _c3d_header(path):
+    """The header words ezc3d does not check, after walking the parameter section as ezc3d will.
+
+    ezc3d 1.7.2 follows the chain of parameter records without checking that
+    it stays inside the file: cut inside the parameter section it crashes
+    (segmentation fault), and with a broken chain it can loop for ever. Each
+    record here is checked to lie inside the file and to end exactly where the
+    next begins (as ezc3d then requires); each is at least five bytes long, so
+    the walk ends, and ezc3d, reading the same records, reads inside the file.
+    """
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        head = f.read(512)
+        if len(head) < 512 or head[1] != 0x50:
+            raise ValueError(f"{path} is not a C3D file (no 512-byte header whose second byte is 0x50)")
+        block = head[0]
+        if block < 2:
+            raise ValueError(f"{path}: its header puts the parameter section in block {block}, "
+                             "before the end of the header")
+        start = 512 * (block - 1)
+        f.seek(start)
+        params = f.read(512 * 255)  # the section's length in blocks is one byte
+    cut = (f"{path} ends inside its parameter section (file of {size} bytes)" if len(params) < 512 * 255 else
+           f"{path}: its parameter section runs past 255 blocks")
+    if len(params) < 4:
+        raise ValueError(cut)
+    processor = params[3]
+    if processor not in (84, 85):
+        raise ValueError(f"{path}: processor type {processor} in its parameter section is not 84 (Intel) or "
+                         "85 (DEC); 86 (MIPS, big-endian) is not read by ezc3d")
+    pos, groups, floats = 4, {}, {}
+    while True:
+        if pos + 2 > len(params):
+            raise ValueError(cut)
+        n_chars, ident = struct.unpack_from("<bb", params, pos)
+        if n_chars == 0:
+            break
+        if ident == 0:
+            raise ValueError(f"{path}: parameter record at byte {start + pos} belongs to no group (id 0)")
+        body = pos + 2 + abs(n_chars) + 2
+        try:
+            (step,) = struct.unpack_from("<H", params, body - 2)
+            name = params[pos + 2:pos + 2 + abs(n_chars)].decode("latin-1").upper()
+            if ident < 0:  # a group: description length and description
+                groups[-ident] = name
+                end = body + 1 + _c3d_length(path, params, body, start)
+            else:          # a parameter: type, dimensions, values, description length and description
+                kind, ndim = struct.unpack_from("<bb", params, body)
+                if kind not in (-1, 1, 2, 4) or not 0 <= ndim <= 7:
+                    raise ValueError(f"{path}: parameter record at byte {start + pos} has type {kind} and {ndim} "
+                                     "dimensions (types are -1, 1, 2, 4; at most 7 dimensions)")
+                dims = params[body + 2:body + 2 + ndim]
+                n_values = int(np.prod(list(dims))) if ndim else int(kind != -1)
+                values_end = body + 2 + ndim + n_values * abs(kind)
+                if kind == 4 and n_values == 1 and processor == 84:
+                    floats[ident, name] = struct.unpack_from("<f", params, values_end - 4)[0]
+                end = values_end + 1 + _c3d_length(path, params, values_end, start)
+        except struct.error:
+            raise ValueError(cut) from None
+        if end > len(params):
+            raise ValueError(cut)
+        if step == 0:
+            break
+        if body - 2 + step != end:
+            raise ValueError(f"{path}: broken parameter section: the record at byte {start + pos} ends at byte "
+                             f"{start + end} but points to byte {start + body - 2 + step} as the next")
+        pos = end
+    points, _, first, last = struct.unpack_from("<4H", head, 2)
+    (data_start,) = struct.unpack_from("<H", head, 16)
+    if last < first:
+        raise ValueError(f"{path}: its header's last frame {last} is before its first {first}")
+    # ezc3d sizes its buffers from the rate (a NaN one makes it fail deep inside); 0 means "the header's".
+    rate = {groups.get(g): v for (g, n), v in floats.items() if n == "RATE"}.get("POINT", 1.0)
+    if not np.isfinite(rate) or rate < 0:
+        raise ValueError(f"{path}: POINT:RATE is {rate}: the frame rate must be positive")
+    return dict(points=points, frames=last - first + 1, data_start=data_start)
+
+
+def _c3d_length(path, params, at, start):
+    """A description's length byte; ezc3d reads it signed, and a negative one as gigabytes."""
+    (n,) = struct.unpack_from("<b", params, at)
+    if n < 0:
+        raise ValueError(f"{path}: broken parameter section: a description length of {n} at byte {start + at}")
+    return n
+
+
 def read_c3d(path, markers_only=True):
     """Read marker trajectories and events from a C3D file.
+
+    The file is checked before ``ezc3d`` reads it (a directory, a file cut
+    inside its parameter section or a broken parameter chain would hang or
+    crash ezc3d) and after (a header that disagrees with the parameters, fewer
+    frames than the header promises, events outside the frames, coordinates
+    that are not finite or beyond :data:`MAX_METRES`): each is a ValueError
+    naming the file, never partial data.
 
     Parameters
     ----------
@@ -137,11 +231,17 @@ def read_c3d(path, markers_only=True):
         ``positions`` (n_frames, n_markers, 3) in metres, NaN where the
         residual is negative (the C3D mark of an invalid sample).
 
+    Raises
+    ------
+    ValueError
+        If the file is missing, not a C3D file, truncated or inconsistent.
+
     Examples
     --------
     >>> rec = read_c3d("walk.c3d")                      # doctest: +SKIP
     >>> strikes = rec.events[rec.events["label"] == "Foot Strike"]["frame"]  # doctest: +SKIP
     """
+    path = _check_file(path)
     try:
         import ezc3d  # imported here so that the synthetic data need no compiled reader
     except ImportError:
@@ -149,23 +249,60 @@ def read_c3d(path, markers_only=True):
         raise ImportError(f"reading {path} needs ezc3d, which is not installed; it publishes no wheel for "
                           f"{platform.system()} on {platform.machine()} (requirements.txt leaves it out there), "
                           "so install it from source or conda-forge to read C3D files") from None
-
-    c3d = ezc3d.c3d(str(path))
+    header = _c3d_header(path)
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except (OSError, RuntimeError, ValueError, IndexError) as exc:
+        raise ValueError(f"{path} is not a readable C3D file: {exc}") from None
     point = c3d["parameters"]["POINT"]
-    n_points = c3d["data"]["points"].shape[1]
+    n_points, n_frames = c3d["data"]["points"].shape[1:]
+    _check_c3d_counts(path, header, c3d, n_points, n_frames)
     # Files with more than 255 points continue their labels in LABELS2, LABELS3, ...
     keys = [k for k in ["LABELS"] + [f"LABELS{i}" for i in range(2, 100)] if k in point]
     names = [s.strip() for k in keys for s in point[k]["value"]][:n_points]
-    units = point["UNITS"]["value"][0].strip()
-    X = c3d["data"]["points"][:3].transpose(2, 1, 0) * _to_metres(units)
-    X[c3d["data"]["meta_points"]["residuals"][0].T < 0] = np.nan
+    if len(names) < n_points:
+        raise ValueError(f"{path} labels {len(names)} of its {n_points} points (POINT:LABELS)")
+    units = [s.strip() for s in point["UNITS"]["value"]][:1] if "UNITS" in point else []
+    if not units or units[0] not in UNITS:
+        raise ValueError(f"{path}: POINT:UNITS {(units or [''])[0]!r} is not one of {sorted(UNITS)}")
+    units = units[0]
     fps = float(point["RATE"]["value"][0])
+    if not np.isfinite(fps) or fps <= 0:
+        raise ValueError(f"{path}: POINT:RATE is {fps}: the frame rate must be positive")
+    X = c3d["data"]["points"][:3].transpose(2, 1, 0) * _to_metres(units)
+    unseen = c3d["data"]["meta_points"]["residuals"][0].T < 0
+    _check_magnitude(path, X[~unseen])
+    if not np.isfinite(X[~unseen]).all():
+        raise ValueError(f"{path}: {np.sum(~np.isfinite(X[~unseen]))} coordinates are not finite in samples "
+                         "its residuals mark as seen")
+    X[unseen] = np.nan
     if markers_only:
         derived = {s.strip() for g in ("ANGLES", "FORCES", "MOMENTS", "POWERS") if g in point
                    for s in point[g]["value"]}
         keep = [i for i, n in enumerate(names) if n not in derived]
         X, names = X[:, keep], [names[i] for i in keep]
-    return Recording(X, fps, tuple(names), units, events=_c3d_events(c3d, fps))
+    events = _c3d_events(c3d, fps)
+    outside = (events["frame"] < 0) | (events["frame"] >= n_frames)
+    if outside.any():
+        raise ValueError(f"{path}: {outside.sum()} of {events.size} events lie outside its {n_frames} frames "
+                         f"(the first at {events['time'][outside][0]:.3f} s): a truncated or mismatched file")
+    return Recording(X, fps, tuple(names), units, events=events)
+
+
+def _check_c3d_counts(path, header, c3d, n_points, n_frames):
+    """The header agrees with the parameters ezc3d used, and ezc3d read every frame they promise."""
+    point = c3d["parameters"]["POINT"]
+    used, start = int(point["USED"]["value"][0]), int(point["DATA_START"]["value"][0])
+    if header["points"] != used:
+        raise ValueError(f"{path}: its header says {header['points']} points per frame but POINT:USED says {used}")
+    if header["data_start"] != start:
+        raise ValueError(f"{path}: its header puts the data start at block {header['data_start']} but "
+                         f"POINT:DATA_START says {start}")
+    # ezc3d reads up to the end of the file and sets POINT:FRAMES to what it read, so the
+    # header's frame numbers are the promise (16-bit: a longer file holds more, never fewer).
+    promised = header["frames"]
+    if n_frames < promised:
+        raise ValueError(f"{path} is truncated: its header promises {promised} frames, the file holds {n_frames}")
 
 
 def _c3d_events(c3d, fps):
