@@ -41,6 +41,9 @@ UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
 # Coordinates beyond a kilometre are no capture volume: corrupted bytes or a
 # wrong unit. The readers refuse them rather than return them.
 MAX_METRES = 1e3
+# Left and right points of ``object_centred(across=...)`` closer than this in
+# the horizontal plane (a micrometre) give no facing direction.
+MIN_ACROSS = 1e-6
 EVENT_DTYPE = np.dtype([("label", "U32"), ("context", "U16"), ("time", "f8"), ("frame", "i8")])
 
 
@@ -517,7 +520,7 @@ def _check_positions(P, name="P"):
     return P
 
 
-def fill_gaps(X):
+def fill_gaps(X, name="X"):
     """Fill occlusion gaps (NaN) in marker trajectories.
 
     Each coordinate of each marker is interpolated over time by a cubic spline
@@ -529,12 +532,14 @@ def fill_gaps(X):
     Parameters
     ----------
     X : ndarray, shape (n_frames, n_markers, 3)
+    name : str
+        What to call ``X`` in an error message.
 
     Returns
     -------
     ndarray of the same shape, without NaN.
     """
-    X = check_array(X, "X", ndim=3, finite=False)
+    X = check_array(X, name, ndim=3, finite=False)
     out = X.copy()
     t = np.arange(X.shape[0])
     for m in range(X.shape[1]):
@@ -542,7 +547,7 @@ def fill_gaps(X):
         if ok.all():
             continue
         if ok.sum() < 2:
-            raise ValueError(f"marker {m} is observed in fewer than two frames: cannot fill its gaps")
+            raise ValueError(f"{name}: marker {m} is observed in fewer than two frames: cannot fill its gaps")
         inside = (t >= t[ok][0]) & (t <= t[ok][-1])
         interp = CubicSpline(t[ok], X[ok, m], axis=0)
         out[inside & ~ok, m] = interp(t[inside & ~ok])
@@ -593,6 +598,8 @@ def object_centred(X, centre=None, across=None, facing="sequence"):
     across : (int, int), optional
         A left and a right point (the hips): the direction from left to right
         is turned onto +x, so the performer faces +y. Default: no rotation.
+        They must be apart in the horizontal plane (at least
+        :data:`MIN_ACROSS`), on average or, with ``facing="frame"``, in every frame.
     facing : {"sequence", "frame"}
         One rotation about the vertical for the whole sequence, from the mean
         left-to-right direction (keeps the performer's own turning, e.g. a
@@ -607,6 +614,8 @@ def object_centred(X, centre=None, across=None, facing="sequence"):
     if facing not in ("sequence", "frame"):
         raise ValueError(f"facing must be 'sequence' or 'frame', got {facing!r}")
     idx = np.arange(X.shape[1]) if centre is None else check_index_array(centre, "centre", X.shape[1])
+    if idx.size == 0:
+        raise ValueError("centre is empty: give at least one point index")
     out = X - X[:, idx].mean(axis=1)[:, None, :]
     if across is None:
         return out
@@ -614,9 +623,17 @@ def object_centred(X, centre=None, across=None, facing="sequence"):
     if across.shape != (2,):
         raise ValueError(f"across must be two point indices (left, right), got {across.tolist()}")
     left, right = across
+    if left == right:
+        raise ValueError(f"across must be two different points (left, right), got {across.tolist()}")
     v = X[:, right] - X[:, left]
     if facing == "sequence":
         v = v.mean(axis=0)
+    # Points (nearly) one above the other give no facing direction: arctan2(0, 0) would silently not turn.
+    flat = np.flatnonzero(np.atleast_1d(np.hypot(v[..., 0], v[..., 1]) < MIN_ACROSS))
+    if flat.size:
+        where = "" if facing == "sequence" else f" in frame {flat[0]}"
+        raise ValueError(f"across: points {left} and {right} coincide in the horizontal plane{where} "
+                         f"(closer than {MIN_ACROSS:g} m): they give no facing direction")
     R = _rz(-np.arctan2(v[..., 1], v[..., 0]))
     return np.einsum("ij,nmj->nmi" if facing == "sequence" else "nij,nmj->nmi", R, out)
 
@@ -638,9 +655,14 @@ def to_configuration(X_obj, scale=SCALE):
     Raises
     ------
     ValueError
-        If a point lies more than ``scale / 2`` from the centre.
+        If a point lies more than ``scale / 2`` from the centre, or ``X_obj``
+        is not finite or not (n_frames, n_points, 3).
+    TypeError
+        If ``X_obj`` is not an array of real numbers.
     """
     scale = _positive(scale, "scale")
+    if check_array(X_obj, "X_obj", ndim=3).shape[2] != 3:
+        raise ValueError(f"X_obj must have shape (n_frames, n_points, 3), got {np.shape(X_obj)}")
     X_obj = np.asarray(X_obj)
     C = (X_obj / scale + 0.5).reshape(X_obj.shape[0], -1)
     if C.size and (C.min() < 0.0 or C.max() > 1.0):
@@ -651,7 +673,7 @@ def to_configuration(X_obj, scale=SCALE):
 
 def from_configuration(C, scale=SCALE):
     """Object-centred positions (m), shape (..., J, 3), from configuration vectors (..., 3J)."""
-    C = np.asarray(C, float)
+    C = check_array(C, "C", finite=False)
     if C.ndim == 0 or C.shape[-1] % 3:
         raise ValueError(f"C must have a last axis of length 3 * n_points, got shape {C.shape}")
     return (C.reshape(*C.shape[:-1], C.shape[-1] // 3, 3) - 0.5) * scale
@@ -701,7 +723,7 @@ def from_positions(P, fps, target_fps=None, centre=None, across=None, facing="se
     fps = _positive(fps, "fps")
     if up not in ("z", "y"):
         raise ValueError(f"up must be 'z' or 'y', got {up!r}")
-    X = fill_gaps(P)
+    X = fill_gaps(P, "P")
     if target_fps is not None:
         X = resample(X, fps, target_fps)
     if up == "y":  # a quarter turn about x: y becomes z, z becomes -y
