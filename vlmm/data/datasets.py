@@ -25,6 +25,7 @@ trains, the rest is held out (see :func:`load`).
 import argparse
 import hashlib
 import json
+import os
 import subprocess
 import sys
 import tarfile
@@ -216,16 +217,23 @@ _GENERATORS = {"silhouette": _generate_silhouette, "markers": _generate_markers}
 
 
 def _read_manifest(folder):
+    """The folder's manifest (an empty one if there is none); a ValueError naming it if it is broken.
+
+    A broken manifest is refused rather than replaced: it records the
+    provenance of the real recordings, which regenerating would not restore.
+    """
     path = folder / MANIFEST
     if not path.exists():
         return {"format": FORMAT, "version": VERSION, "datasets": {}, "files": {}}
     try:
         manifest = json.loads(path.read_text())
-        if manifest.get("format") != FORMAT:
-            raise ValueError("not a manifest")
-        return manifest
-    except (json.JSONDecodeError, ValueError):
-        return {"format": FORMAT, "version": VERSION, "datasets": {}, "files": {}}
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path} is not valid JSON ({exc}): repair it, or delete it and run `make data`") from None
+    if (not isinstance(manifest, dict) or manifest.get("format") != FORMAT
+            or not isinstance(manifest.setdefault("datasets", {}), dict)
+            or not isinstance(manifest.setdefault("files", {}), dict)):
+        raise ValueError(f"{path} is not a {FORMAT} manifest: repair it, or delete it and run `make data`")
+    return manifest
 
 
 def generate(name, folder=None):
@@ -257,6 +265,8 @@ def status(name, folder=None):
     path = folder / f"{name}.npz"
     if entry is None or not path.exists():
         return "missing"
+    if not isinstance(entry, dict) or not isinstance(entry.get("sha256"), str) or "generator" not in entry:
+        raise ValueError(f"{folder / MANIFEST}: the entry for {name} lacks a 'sha256' or a 'generator'")
     if _io.sha256(path) != entry["sha256"]:
         return "corrupted"
     if entry["generator"] != _generator(name):
@@ -297,22 +307,90 @@ def load(name, folder=None, regenerate=True):
         ``extra["positions"]`` (the raw points in metres, file axes) and
         ``extra["events"]`` (frames counted from the sequence's start);
         ``params`` holds the provenance, licence and processing.
+
+    Raises
+    ------
+    ValueError
+        If the folder, its manifest or the data file is missing (with
+        ``regenerate=False``) or broken: a manifest that is not valid JSON or
+        not a manifest (it is never silently replaced: it holds the real
+        recordings' provenance), a file that is not a readable .npz,
+        sequences without labels, of the wrong shape or outside [0, 1]. The
+        message names the file.
+    TypeError
+        If ``name`` or ``folder`` is of the wrong type.
     """
+    if not isinstance(name, str):
+        raise TypeError(f"name must be one of {NAMES + REAL}, got {type(name).__name__} {name!r}")
+    if folder is not None and not isinstance(folder, (str, os.PathLike)):
+        raise TypeError(f"folder must be a str or path, got {type(folder).__name__} {folder!r}")
     if name in REAL:
         return _load_real(name, folder, regenerate)
     if name not in NAMES:
         raise ValueError(f"name must be one of {NAMES + REAL}, got {name!r}")
     folder = Path(paths.DATA if folder is None else folder)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{folder} is not a folder")
+    if not regenerate and not folder.exists():
+        raise ValueError(f"{folder} does not exist; run `make data`")
+    if not regenerate and not (folder / MANIFEST).exists():
+        raise ValueError(f"{folder / MANIFEST} does not exist; run `make data`")
     why = status(name, folder)
+    path = folder / f"{name}.npz"
     if why is not None:
         if not regenerate:
-            raise ValueError(f"{folder / (name + '.npz')} is {why}; run `make data`")
-        warnings.warn(f"{folder / (name + '.npz')} is {why}: regenerating it "
+            raise ValueError(f"{path} is {why}; run `make data`")
+        warnings.warn(f"{path} is {why}: regenerating it "
                       f"(seed {PARAMS[name]['seed']})", DataRegeneratedWarning, stacklevel=2)
         generate(name, folder)
-    with np.load(folder / f"{name}.npz", allow_pickle=False) as z:
-        data = {k: z[k] for k in z.files}
+    data = _read_npz(path)
+    _check_sequences(path, data)
     return _dataset(name, data, PARAMS[name])
+
+
+def _read_npz(path):
+    """Every array of an .npz file, or a ValueError naming it (the manifest can vouch for a broken file)."""
+    try:
+        # The file is opened here: np.load leaves its own handle open when the zip is broken.
+        with open(path, "rb") as f:
+            z = np.load(f, allow_pickle=False)
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise ValueError("it holds one array, not a zip of them")
+            with z:
+                return {k: z[k] for k in z.files}
+    except ValueError as exc:
+        if "Object arrays" in str(exc):
+            raise ValueError(f"{path} holds object arrays, which are not loaded (allow_pickle=False)") from None
+        raise ValueError(f"{path} is not a readable .npz file: {exc}") from None
+    except (OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{path} is not a readable .npz file: {exc}") from None
+
+
+def _check_sequences(path, data):
+    """Each split holds sequences ``<split><i>_C`` (n_frames, d) in [0, 1], with labels and rep of n_frames."""
+    width = None
+    for split in ("train", "test"):
+        if f"{split}0_C" not in data:
+            raise ValueError(f"{path} holds no {split} sequence (no {split}0_C)")
+        i = 0
+        while f"{split}{i}_C" in data:
+            key, C = f"{split}{i}", data[f"{split}{i}_C"]
+            if C.dtype.kind not in "fiu":
+                raise ValueError(f"{path}: {key}_C must hold numbers, got dtype {C.dtype}")
+            if C.ndim != 2:
+                raise ValueError(f"{path}: {key}_C must be 2-D (n_frames, d), got shape {C.shape}")
+            width = width or (key, C.shape[1])
+            if C.shape[1] != width[1]:
+                raise ValueError(f"{path}: {key}_C has {C.shape[1]} columns, {width[0]}_C {width[1]}")
+            if not (np.all(C >= 0) and np.all(C <= 1)):
+                raise ValueError(f"{path}: {key}_C has values outside [0, 1] (or NaN)")
+            for part in ("labels", "rep"):
+                if f"{key}_{part}" not in data:
+                    raise ValueError(f"{path} has no {key}_{part}")
+                n = data[f"{key}_{part}"].shape[:1]
+                if n != C.shape[:1]:
+                    raise ValueError(f"{path}: {key}_{part} has {n[0] if n else 0} frames, {key}_C {C.shape[0]}")
+            i += 1
 
 
 def synthesise(name, seed, variability=1.0):
