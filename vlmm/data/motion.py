@@ -22,6 +22,8 @@ kinematics vectorised over frames is thirty lines with
 ``scipy.spatial.transform.Rotation``; on the "acting" recording it agrees with
 ``bvhtools`` to 1e-15 m.
 """
+import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -36,6 +38,12 @@ from .._checks import check_array, check_float, check_index_array
 # pose gives the same configuration in every recording.
 SCALE = 2.8
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+# Coordinates beyond a kilometre are no capture volume: corrupted bytes or a
+# wrong unit. The readers refuse them rather than return them.
+MAX_METRES = 1e3
+# Left and right points of ``object_centred(across=...)`` closer than this in
+# the horizontal plane (a micrometre) give no facing direction.
+MIN_ACROSS = 1e-6
 EVENT_DTYPE = np.dtype([("label", "U32"), ("context", "U16"), ("time", "f8"), ("frame", "i8")])
 
 
@@ -90,9 +98,127 @@ def _to_metres(units):
     return UNITS[units]
 
 
+# ---------------------------------------------------------------- files
+def _check_file(path):
+    """``path`` as a Path to an existing, non-empty regular file (a directory or a pipe could block a reader)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or path, got {type(path).__name__} {path!r}")
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"{path} does not exist")
+    if path.is_dir():
+        raise ValueError(f"{path} is a directory, not a file")
+    if not path.is_file():
+        raise ValueError(f"{path} is not a regular file")
+    if path.stat().st_size == 0:
+        raise ValueError(f"{path} is empty")
+    return path
+
+
+def _check_magnitude(path, X):
+    """Refuse coordinates beyond :data:`MAX_METRES`: corrupted bytes or a wrong unit, not a capture."""
+    finite = np.abs(X[np.isfinite(X)])
+    if finite.size and finite.max() > MAX_METRES:
+        raise ValueError(f"{path} has coordinates up to {finite.max():.3g} m, beyond {MAX_METRES:g} m: "
+                         "corrupted data or the wrong units")
+
+
 # ---------------------------------------------------------------- C3D
+def _c3d_header(path):
+    """The header words ezc3d does not check, after walking the parameter section as ezc3d will.
+
+    ezc3d 1.7.2 follows the chain of parameter records without checking that
+    it stays inside the file: cut inside the parameter section it crashes
+    (segmentation fault), and with a broken chain it can loop for ever. Each
+    record here is checked to lie inside the file and to end exactly where the
+    next begins (as ezc3d then requires); each is at least five bytes long, so
+    the walk ends, and ezc3d, reading the same records, reads inside the file.
+    """
+    size = path.stat().st_size
+    with open(path, "rb") as f:
+        head = f.read(512)
+        if len(head) < 512 or head[1] != 0x50:
+            raise ValueError(f"{path} is not a C3D file (no 512-byte header whose second byte is 0x50)")
+        block = head[0]
+        if block < 2:
+            raise ValueError(f"{path}: its header puts the parameter section in block {block}, "
+                             "before the end of the header")
+        start = 512 * (block - 1)
+        f.seek(start)
+        params = f.read(512 * 255)  # the section's length in blocks is one byte
+    cut = (f"{path} ends inside its parameter section (file of {size} bytes)" if len(params) < 512 * 255 else
+           f"{path}: its parameter section runs past 255 blocks")
+    if len(params) < 4:
+        raise ValueError(cut)
+    processor = params[3]
+    if processor not in (84, 85):
+        raise ValueError(f"{path}: processor type {processor} in its parameter section is not 84 (Intel) or "
+                         "85 (DEC); 86 (MIPS, big-endian) is not read by ezc3d")
+    pos, groups, floats = 4, {}, {}
+    while True:
+        if pos + 2 > len(params):
+            raise ValueError(cut)
+        n_chars, ident = struct.unpack_from("<bb", params, pos)
+        if n_chars == 0:
+            break
+        if ident == 0:
+            raise ValueError(f"{path}: parameter record at byte {start + pos} belongs to no group (id 0)")
+        body = pos + 2 + abs(n_chars) + 2
+        try:
+            (step,) = struct.unpack_from("<H", params, body - 2)
+            name = params[pos + 2:pos + 2 + abs(n_chars)].decode("latin-1").upper()
+            if ident < 0:  # a group: description length and description
+                groups[-ident] = name
+                end = body + 1 + _c3d_length(path, params, body, start)
+            else:          # a parameter: type, dimensions, values, description length and description
+                kind, ndim = struct.unpack_from("<bb", params, body)
+                if kind not in (-1, 1, 2, 4) or not 0 <= ndim <= 7:
+                    raise ValueError(f"{path}: parameter record at byte {start + pos} has type {kind} and {ndim} "
+                                     "dimensions (types are -1, 1, 2, 4; at most 7 dimensions)")
+                dims = params[body + 2:body + 2 + ndim]
+                n_values = int(np.prod(list(dims))) if ndim else int(kind != -1)
+                values_end = body + 2 + ndim + n_values * abs(kind)
+                if kind == 4 and n_values == 1 and processor == 84:
+                    floats[ident, name] = struct.unpack_from("<f", params, values_end - 4)[0]
+                end = values_end + 1 + _c3d_length(path, params, values_end, start)
+        except struct.error:
+            raise ValueError(cut) from None
+        if end > len(params):
+            raise ValueError(cut)
+        if step == 0:
+            break
+        if body - 2 + step != end:
+            raise ValueError(f"{path}: broken parameter section: the record at byte {start + pos} ends at byte "
+                             f"{start + end} but points to byte {start + body - 2 + step} as the next")
+        pos = end
+    points, _, first, last = struct.unpack_from("<4H", head, 2)
+    (data_start,) = struct.unpack_from("<H", head, 16)
+    if last < first:
+        raise ValueError(f"{path}: its header's last frame {last} is before its first {first}")
+    # ezc3d sizes its buffers from the rate (a NaN one makes it fail deep inside); 0 means "the header's".
+    rate = {groups.get(g): v for (g, n), v in floats.items() if n == "RATE"}.get("POINT", 1.0)
+    if not np.isfinite(rate) or rate < 0:
+        raise ValueError(f"{path}: POINT:RATE is {rate}: the frame rate must be positive")
+    return dict(points=points, frames=last - first + 1, data_start=data_start)
+
+
+def _c3d_length(path, params, at, start):
+    """A description's length byte; ezc3d reads it signed, and a negative one as gigabytes."""
+    (n,) = struct.unpack_from("<b", params, at)
+    if n < 0:
+        raise ValueError(f"{path}: broken parameter section: a description length of {n} at byte {start + at}")
+    return n
+
+
 def read_c3d(path, markers_only=True):
     """Read marker trajectories and events from a C3D file.
+
+    The file is checked before ``ezc3d`` reads it (a directory, a file cut
+    inside its parameter section or a broken parameter chain would hang or
+    crash ezc3d) and after (a header that disagrees with the parameters, fewer
+    frames than the header promises, events outside the frames, coordinates
+    that are not finite or beyond :data:`MAX_METRES`): each is a ValueError
+    naming the file, never partial data.
 
     Parameters
     ----------
@@ -108,11 +234,17 @@ def read_c3d(path, markers_only=True):
         ``positions`` (n_frames, n_markers, 3) in metres, NaN where the
         residual is negative (the C3D mark of an invalid sample).
 
+    Raises
+    ------
+    ValueError
+        If the file is missing, not a C3D file, truncated or inconsistent.
+
     Examples
     --------
     >>> rec = read_c3d("walk.c3d")                      # doctest: +SKIP
     >>> strikes = rec.events[rec.events["label"] == "Foot Strike"]["frame"]  # doctest: +SKIP
     """
+    path = _check_file(path)
     try:
         import ezc3d  # imported here so that the synthetic data need no compiled reader
     except ImportError:
@@ -120,23 +252,60 @@ def read_c3d(path, markers_only=True):
         raise ImportError(f"reading {path} needs ezc3d, which is not installed; it publishes no wheel for "
                           f"{platform.system()} on {platform.machine()} (requirements.txt leaves it out there), "
                           "so install it from source or conda-forge to read C3D files") from None
-
-    c3d = ezc3d.c3d(str(path))
+    header = _c3d_header(path)
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except (OSError, RuntimeError, ValueError, IndexError) as exc:
+        raise ValueError(f"{path} is not a readable C3D file: {exc}") from None
     point = c3d["parameters"]["POINT"]
-    n_points = c3d["data"]["points"].shape[1]
+    n_points, n_frames = c3d["data"]["points"].shape[1:]
+    _check_c3d_counts(path, header, c3d, n_points, n_frames)
     # Files with more than 255 points continue their labels in LABELS2, LABELS3, ...
     keys = [k for k in ["LABELS"] + [f"LABELS{i}" for i in range(2, 100)] if k in point]
     names = [s.strip() for k in keys for s in point[k]["value"]][:n_points]
-    units = point["UNITS"]["value"][0].strip()
-    X = c3d["data"]["points"][:3].transpose(2, 1, 0) * _to_metres(units)
-    X[c3d["data"]["meta_points"]["residuals"][0].T < 0] = np.nan
+    if len(names) < n_points:
+        raise ValueError(f"{path} labels {len(names)} of its {n_points} points (POINT:LABELS)")
+    units = [s.strip() for s in point["UNITS"]["value"]][:1] if "UNITS" in point else []
+    if not units or units[0] not in UNITS:
+        raise ValueError(f"{path}: POINT:UNITS {(units or [''])[0]!r} is not one of {sorted(UNITS)}")
+    units = units[0]
     fps = float(point["RATE"]["value"][0])
+    if not np.isfinite(fps) or fps <= 0:
+        raise ValueError(f"{path}: POINT:RATE is {fps}: the frame rate must be positive")
+    X = c3d["data"]["points"][:3].transpose(2, 1, 0) * _to_metres(units)
+    unseen = c3d["data"]["meta_points"]["residuals"][0].T < 0
+    _check_magnitude(path, X[~unseen])
+    if not np.isfinite(X[~unseen]).all():
+        raise ValueError(f"{path}: {np.sum(~np.isfinite(X[~unseen]))} coordinates are not finite in samples "
+                         "its residuals mark as seen")
+    X[unseen] = np.nan
     if markers_only:
         derived = {s.strip() for g in ("ANGLES", "FORCES", "MOMENTS", "POWERS") if g in point
                    for s in point[g]["value"]}
         keep = [i for i, n in enumerate(names) if n not in derived]
         X, names = X[:, keep], [names[i] for i in keep]
-    return Recording(X, fps, tuple(names), units, events=_c3d_events(c3d, fps))
+    events = _c3d_events(c3d, fps)
+    outside = (events["frame"] < 0) | (events["frame"] >= n_frames)
+    if outside.any():
+        raise ValueError(f"{path}: {outside.sum()} of {events.size} events lie outside its {n_frames} frames "
+                         f"(the first at {events['time'][outside][0]:.3f} s): a truncated or mismatched file")
+    return Recording(X, fps, tuple(names), units, events=events)
+
+
+def _check_c3d_counts(path, header, c3d, n_points, n_frames):
+    """The header agrees with the parameters ezc3d used, and ezc3d read every frame they promise."""
+    point = c3d["parameters"]["POINT"]
+    used, start = int(point["USED"]["value"][0]), int(point["DATA_START"]["value"][0])
+    if header["points"] != used:
+        raise ValueError(f"{path}: its header says {header['points']} points per frame but POINT:USED says {used}")
+    if header["data_start"] != start:
+        raise ValueError(f"{path}: its header puts the data start at block {header['data_start']} but "
+                         f"POINT:DATA_START says {start}")
+    # ezc3d reads up to the end of the file and sets POINT:FRAMES to what it read, so the
+    # header's frame numbers are the promise (16-bit: a longer file holds more, never fewer).
+    promised = header["frames"]
+    if n_frames < promised:
+        raise ValueError(f"{path} is truncated: its header promises {promised} frames, the file holds {n_frames}")
 
 
 def _c3d_events(c3d, fps):
@@ -185,42 +354,29 @@ def read_bvh(path, units="cm", end_sites=False):
         (BVH is usually y-up: pass ``up="y"`` to :func:`from_positions`),
         ``parents`` (n_joints,). ``fps`` is 1 / Frame Time, which files round
         (0.033333 s gives 30.0003).
+
+    Raises
+    ------
+    ValueError
+        If the file is missing or not text, or its hierarchy or MOTION
+        section is malformed; the message names the file and the line. Every
+        row must hold exactly the channels the hierarchy declares, as many
+        rows as 'Frames:' says, all finite.
     """
     scale = _to_metres(units)
-    text = Path(path).read_text()
-    head, found, body = text.partition("MOTION")
-    if not found or "ROOT" not in head:
-        raise ValueError(f"{path} is not a BVH file (no ROOT or no MOTION section)")
-    names, parents, offsets, channels, is_end, stack = [], [], [], [], [], []
-    tokens = iter(head.split())
-    for tok in tokens:
-        if tok in ("ROOT", "JOINT", "End"):
-            name = next(tokens)  # "Site" after "End"
-            names.append(f"{names[stack[-1]]}_end" if tok == "End" else name)
-            is_end.append(tok == "End")
-            parents.append(stack[-1] if stack else -1)
-            offsets.append(np.zeros(3))
-            channels.append(())
-        elif tok == "{":
-            stack.append(len(names) - 1)
-        elif tok == "}":
-            stack.pop()
-        elif tok == "OFFSET":
-            offsets[stack[-1]] = np.array([float(next(tokens)) for _ in range(3)])
-        elif tok == "CHANNELS":
-            channels[stack[-1]] = tuple(next(tokens) for _ in range(int(next(tokens))))
-    words = body.split()
+    path = _check_file(path)
     try:
-        n_frames = int(words[words.index("Frames:") + 1])
-        frame_time = float(words[words.index("Time:") + 1])
-        values = np.array(words[words.index("Time:") + 2:], float)
-    except (ValueError, IndexError):
-        raise ValueError(f"{path}: the MOTION section needs 'Frames:', 'Frame Time:' and numbers") from None
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path} is not a BVH file (it is not text: {exc.reason} at byte {exc.start})") from None
+    # The hierarchy ends at the line that is the keyword MOTION alone: a joint
+    # named "MOTIONsensor" (or "MOTION") must not end it.
+    motion = next((i for i, line in enumerate(lines) if line.strip() == "MOTION"), None)
+    if motion is None or not any(line.split()[:1] == ["ROOT"] for line in lines[:motion]):
+        raise ValueError(f"{path} is not a BVH file (no ROOT or no MOTION section)")
+    names, parents, offsets, channels, is_end = _bvh_hierarchy(path, lines[:motion])
     n_channels = sum(len(c) for c in channels)
-    if n_frames < 1 or values.size != n_frames * n_channels or frame_time <= 0:
-        raise ValueError(f"{path}: expected {n_frames} frames of {n_channels} channels and a positive "
-                         f"frame time, got {values.size} numbers and frame time {frame_time}")
-    values = values.reshape(n_frames, n_channels)
+    n_frames, frame_time, values = _bvh_motion(path, lines, motion, n_channels)
     P, R = np.zeros((n_frames, len(names), 3)), [None] * len(names)
     start = 0
     for j, chans in enumerate(channels):
@@ -235,11 +391,118 @@ def read_bvh(path, units="cm", end_sites=False):
                 t[:, "xyz".index(c[0].lower())] = cols[:, k] * scale
         p = parents[j]
         P[:, j], R[j] = (t, local) if p < 0 else (P[:, p] + R[p].apply(t), R[p] * local)
+    _check_magnitude(path, P)
     parents = np.array(parents)
     keep = ~np.array(is_end) | end_sites
     new_index = np.cumsum(keep) - 1
     return Recording(P[:, keep], 1.0 / frame_time, tuple(n for n, k in zip(names, keep) if k), units,
                      np.where(parents[keep] < 0, -1, new_index[parents[keep]]))
+
+
+BVH_CHANNELS = {f"{axis}{kind}" for axis in "xyz" for kind in ("position", "rotation")}
+
+
+def _bvh_hierarchy(path, lines):
+    """Joints from the HIERARCHY lines: names, parents, OFFSETs, channel names and which are End Sites."""
+    # ``pending``: a joint is declared and its "{" not yet seen.
+    names, parents, offsets, channels, is_end, stack, pending = [], [], [], [], [], [], False
+    for no, line in enumerate(lines, 1):
+        words = line.split()
+        key, args = (words[0], [w for w in words[1:] if w not in "{}"]) if words else ("", [])
+        if key in ("ROOT", "JOINT", "End"):
+            if not args:
+                raise ValueError(f"{path}: line {no}: {key} needs a name")
+            if key != "ROOT" and not stack:
+                raise ValueError(f"{path}: line {no}: {key} {args[0]} is outside any ROOT")
+            names.append(f"{names[stack[-1]]}_end" if key == "End" else " ".join(args))
+            is_end.append(key == "End")
+            parents.append(stack[-1] if stack else -1)
+            offsets.append(np.zeros(3))
+            channels.append(())
+            pending = True
+        elif key == "OFFSET" and stack:
+            try:
+                offsets[stack[-1]] = np.array([float(w) for w in args])
+            except ValueError:
+                offsets[stack[-1]] = np.zeros(0)
+            if offsets[stack[-1]].shape != (3,) or not np.isfinite(offsets[stack[-1]]).all():
+                raise ValueError(f"{path}: line {no}: OFFSET needs three finite numbers, got {' '.join(args)!r}")
+        elif key == "CHANNELS" and stack:
+            if not args or not args[0].isdigit():
+                raise ValueError(f"{path}: line {no}: CHANNELS needs a count, got {' '.join(args)!r}")
+            if int(args[0]) != len(args) - 1:
+                raise ValueError(f"{path}: line {no}: CHANNELS {args[0]} lists {len(args) - 1} channels")
+            unknown = [c for c in args[1:] if c.lower() not in BVH_CHANNELS]
+            if unknown:
+                raise ValueError(f"{path}: line {no}: unknown channel {unknown[0]!r}")
+            channels[stack[-1]] = tuple(args[1:])
+        elif key not in ("HIERARCHY", "{", "}", ""):
+            raise ValueError(f"{path}: line {no}: unexpected {key!r} in the HIERARCHY section")
+        for w in words:
+            if w == "{":
+                if not pending:
+                    raise ValueError(f"{path}: line {no}: unbalanced braces (a '{{' that opens no joint)")
+                stack.append(len(names) - 1)
+                pending = False
+            elif w == "}":
+                if not stack:
+                    raise ValueError(f"{path}: line {no}: unbalanced braces (a '}}' that closes nothing)")
+                stack.pop()
+    if stack or pending:
+        raise ValueError(f"{path}: unbalanced braces ({len(stack)} joints still open at MOTION)")
+    joints = [n for n, end in zip(names, is_end) if not end]
+    twice = sorted({n for n in joints if joints.count(n) > 1})
+    if twice:
+        raise ValueError(f"{path}: joint name {twice[0]!r} appears twice")
+    return names, parents, offsets, channels, is_end
+
+
+def _bvh_motion(path, lines, motion, n_channels):
+    """Frames, Frame Time and the values (n_frames, n_channels) of the MOTION section after line ``motion``."""
+    rest = [(no, line) for no, line in enumerate(lines[motion + 1:], motion + 2) if line.strip()]
+    fields = [line.partition(":") for _, line in rest[:2]]
+    fields = [(" ".join(key.split()), value.split()) for key, _, value in fields]
+    if not fields or fields[0][0] != "Frames":
+        raise ValueError(f"{path}: no 'Frames:' line after MOTION")
+    if len(fields[0][1]) != 1 or not fields[0][1][0].isdigit():
+        raise ValueError(f"{path}: 'Frames:' must be followed by a whole number, got {' '.join(fields[0][1])!r}")
+    n_frames = int(fields[0][1][0])
+    if len(fields) < 2 or fields[1][0] != "Frame Time":
+        raise ValueError(f"{path}: no 'Frame Time:' line after 'Frames:'")
+    if len(fields[1][1]) != 1 or not _is_number(fields[1][1][0]):
+        raise ValueError(f"{path}: Frame Time must be a number, got {' '.join(fields[1][1])!r}")
+    frame_time = float(fields[1][1][0])
+    if not frame_time > 0 or not np.isfinite(frame_time):
+        raise ValueError(f"{path}: Frame Time must be positive, got {frame_time}")
+    if n_frames == 0:
+        raise ValueError(f"{path} has no frames ('Frames: 0')")
+    rows = [(no, line.split()) for no, line in rest[2:]]
+    for no, words in rows:
+        if len(words) != n_channels:
+            raise ValueError(f"{path}: line {no} has {len(words)} numbers, not the {n_channels} channels "
+                             "its hierarchy declares")
+    if len(rows) != n_frames:
+        raise ValueError(f"{path}{' is truncated' if len(rows) < n_frames else ''}: 'Frames: {n_frames}' but "
+                         f"{len(rows)} rows of numbers")
+    try:
+        values = np.array([w for _, words in rows for w in words], float)
+    except ValueError:
+        no, w = next((no, w) for no, words in rows for w in words if not _is_number(w))
+        raise ValueError(f"{path}: line {no}: {w!r} is not a number") from None
+    values = values.reshape(n_frames, n_channels)
+    bad = np.argwhere(~np.isfinite(values))
+    if bad.size:
+        (row, col), = bad[:1]
+        raise ValueError(f"{path}: line {rows[row][0]}: value {col + 1} is {values[row, col]}, not finite")
+    return n_frames, frame_time, values
+
+
+def _is_number(word):
+    try:
+        np.float64(word)
+        return True
+    except ValueError:
+        return False
 
 
 # ---------------------------------------------------- positions to C_t
@@ -257,7 +520,7 @@ def _check_positions(P, name="P"):
     return P
 
 
-def fill_gaps(X):
+def fill_gaps(X, name="X"):
     """Fill occlusion gaps (NaN) in marker trajectories.
 
     Each coordinate of each marker is interpolated over time by a cubic spline
@@ -269,12 +532,14 @@ def fill_gaps(X):
     Parameters
     ----------
     X : ndarray, shape (n_frames, n_markers, 3)
+    name : str
+        What to call ``X`` in an error message.
 
     Returns
     -------
     ndarray of the same shape, without NaN.
     """
-    X = check_array(X, "X", ndim=3, finite=False)
+    X = check_array(X, name, ndim=3, finite=False)
     out = X.copy()
     t = np.arange(X.shape[0])
     for m in range(X.shape[1]):
@@ -282,7 +547,7 @@ def fill_gaps(X):
         if ok.all():
             continue
         if ok.sum() < 2:
-            raise ValueError(f"marker {m} is observed in fewer than two frames: cannot fill its gaps")
+            raise ValueError(f"{name}: marker {m} is observed in fewer than two frames: cannot fill its gaps")
         inside = (t >= t[ok][0]) & (t <= t[ok][-1])
         interp = CubicSpline(t[ok], X[ok, m], axis=0)
         out[inside & ~ok, m] = interp(t[inside & ~ok])
@@ -333,6 +598,8 @@ def object_centred(X, centre=None, across=None, facing="sequence"):
     across : (int, int), optional
         A left and a right point (the hips): the direction from left to right
         is turned onto +x, so the performer faces +y. Default: no rotation.
+        They must be apart in the horizontal plane (at least
+        :data:`MIN_ACROSS`), on average or, with ``facing="frame"``, in every frame.
     facing : {"sequence", "frame"}
         One rotation about the vertical for the whole sequence, from the mean
         left-to-right direction (keeps the performer's own turning, e.g. a
@@ -347,6 +614,8 @@ def object_centred(X, centre=None, across=None, facing="sequence"):
     if facing not in ("sequence", "frame"):
         raise ValueError(f"facing must be 'sequence' or 'frame', got {facing!r}")
     idx = np.arange(X.shape[1]) if centre is None else check_index_array(centre, "centre", X.shape[1])
+    if idx.size == 0:
+        raise ValueError("centre is empty: give at least one point index")
     out = X - X[:, idx].mean(axis=1)[:, None, :]
     if across is None:
         return out
@@ -354,9 +623,17 @@ def object_centred(X, centre=None, across=None, facing="sequence"):
     if across.shape != (2,):
         raise ValueError(f"across must be two point indices (left, right), got {across.tolist()}")
     left, right = across
+    if left == right:
+        raise ValueError(f"across must be two different points (left, right), got {across.tolist()}")
     v = X[:, right] - X[:, left]
     if facing == "sequence":
         v = v.mean(axis=0)
+    # Points (nearly) one above the other give no facing direction: arctan2(0, 0) would silently not turn.
+    flat = np.flatnonzero(np.atleast_1d(np.hypot(v[..., 0], v[..., 1]) < MIN_ACROSS))
+    if flat.size:
+        where = "" if facing == "sequence" else f" in frame {flat[0]}"
+        raise ValueError(f"across: points {left} and {right} coincide in the horizontal plane{where} "
+                         f"(closer than {MIN_ACROSS:g} m): they give no facing direction")
     R = _rz(-np.arctan2(v[..., 1], v[..., 0]))
     return np.einsum("ij,nmj->nmi" if facing == "sequence" else "nij,nmj->nmi", R, out)
 
@@ -378,9 +655,14 @@ def to_configuration(X_obj, scale=SCALE):
     Raises
     ------
     ValueError
-        If a point lies more than ``scale / 2`` from the centre.
+        If a point lies more than ``scale / 2`` from the centre, or ``X_obj``
+        is not finite or not (n_frames, n_points, 3).
+    TypeError
+        If ``X_obj`` is not an array of real numbers.
     """
     scale = _positive(scale, "scale")
+    if check_array(X_obj, "X_obj", ndim=3).shape[2] != 3:
+        raise ValueError(f"X_obj must have shape (n_frames, n_points, 3), got {np.shape(X_obj)}")
     X_obj = np.asarray(X_obj)
     C = (X_obj / scale + 0.5).reshape(X_obj.shape[0], -1)
     if C.size and (C.min() < 0.0 or C.max() > 1.0):
@@ -391,7 +673,7 @@ def to_configuration(X_obj, scale=SCALE):
 
 def from_configuration(C, scale=SCALE):
     """Object-centred positions (m), shape (..., J, 3), from configuration vectors (..., 3J)."""
-    C = np.asarray(C, float)
+    C = check_array(C, "C", finite=False)
     if C.ndim == 0 or C.shape[-1] % 3:
         raise ValueError(f"C must have a last axis of length 3 * n_points, got shape {C.shape}")
     return (C.reshape(*C.shape[:-1], C.shape[-1] // 3, 3) - 0.5) * scale
@@ -441,7 +723,7 @@ def from_positions(P, fps, target_fps=None, centre=None, across=None, facing="se
     fps = _positive(fps, "fps")
     if up not in ("z", "y"):
         raise ValueError(f"up must be 'z' or 'y', got {up!r}")
-    X = fill_gaps(P)
+    X = fill_gaps(P, "P")
     if target_fps is not None:
         X = resample(X, fps, target_fps)
     if up == "y":  # a quarter turn about x: y becomes z, z becomes -y
