@@ -223,7 +223,7 @@ def claims():
 #: 8 spacings, the best training key recall of 6, 8 and 10, measured
 #: against the movement labels), M_k smoothed (no zero probability for an
 #: unseen key transition) with N_k by cross-validation on the training key
-#: sequences, and the softmin likelihood (τ at one prototype spacing), since
+#: sequences, and the softmin likelihood (temperature κ at one prototype spacing), since
 #: equation 14 barely separates templates. Not blind: the softmin likelihood
 #: had been seen to help on the committed test sequences first (notebook 06
 #: says so); only the replicates, on fresh data, judge it out of sample.

@@ -372,7 +372,7 @@ def synthesis_order(model, sequences, routine, n_samples=100, n_frames=700, seed
     per_rep = templates_per_repetition(model, sequences, labels)
     if start not in ("pi", "training starts"):
         raise ValueError(f"start must be 'pi' or 'training starts', got {start!r}")
-    # The state after each training key sequence's first key: τ(ε, k) from the empty memory.
+    # The state after each training key sequence's first key: τ(∅, k) from the empty memory ∅.
     km = model.key_model_
     firsts = [int(km.step(km.state_index(()), int(k[0]))) for k in model.key_sequences_ if len(k)]
 

@@ -396,11 +396,12 @@ class StructuredModel(BehaviourModel):
     likelihood : {"paper", "softmin"}
         P(O_t | α) for equation 13: ``"paper"`` is equation 14,
         1 - c / Σ c, which barely separates the candidates when there are
-        many; ``"softmin"`` (beyond the paper) is exp(-(c - min c) / τ), τ =
+        many; ``"softmin"`` (beyond the paper) is exp(-(c - min c) / κ), κ =
         ``temperature`` prototype spacings: an alignment one spacing worse is
         e times less likely.
     temperature : float
-        τ of the softmin likelihood, in median nearest-neighbour distances
+        κ, the temperature of the softmin likelihood (not the transition
+        function τ), in median nearest-neighbour distances
         between prototypes.
     current_template : {"max", "sample"}
         How stochastic prediction picks the template being traversed: the one

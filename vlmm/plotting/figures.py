@@ -57,9 +57,13 @@ def save_text(text, name, folder=None):
 
 
 def memory_label(memory, names=None):
-    """A state's memory as text, oldest symbol first ('ε' for the empty memory)."""
+    """A state's memory as text, oldest symbol first ('∅' for the empty memory).
+
+    The empty memory is ∅, not ε: ε is the pruning threshold of equation 5
+    (the course's notation page, ``book/notation.md``).
+    """
     if not memory:
-        return "ε"
+        return "∅"
     return " ".join(str(names[a]) if names is not None else str(a) for a in memory)
 
 
