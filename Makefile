@@ -258,7 +258,9 @@ clean:
 # `make book` renders every notebook with its stored outputs (never executed)
 # into a static site at .tmp/book/html. The sources are copied to .tmp/book/src
 # first (book/'s pages into src/book/, so that their links resolve as in the
-# tree), so the build writes nothing into the tree; it always starts afresh (a
+# tree; the library's source too, so that the chapters' links to the code that
+# computes each equation become downloads of that file), so the build writes
+# nothing into the tree; it always starts afresh (a
 # few seconds), so no page of a renamed notebook lingers, and it does not depend
 # on the figures' rules, so it never runs a notebook. `make book-student` builds
 # the student edition into .tmp/book-student/html: the same without the worked
@@ -274,6 +276,7 @@ define build_book
 	rm -rf $(1)/src $(1)/html $(1)/doctrees $(1)/jupyter_execute
 	mkdir -p $(1)/src/book
 	cp -Rp book/index.md README.md notebooks figures $(1)/src/
+	$(BIN)/python -c "import shutil; shutil.copytree('vlmm', '$(1)/src/vlmm', ignore=shutil.ignore_patterns('__pycache__'))"
 	cp -p $(BOOK_PAGES) $(1)/src/book/
 	$(if $(3),rm -rf $(addprefix $(1)/src/,$(3)))
 	$(BIN)/sphinx-build -q -W --keep-going -b html -c book $(2) -d $(1)/doctrees $(1)/src $(1)/html
