@@ -1,12 +1,20 @@
 """Figures: one fixed style, and the drawings the notebooks share.
 
-Every figure is saved through :func:`save`, which writes atomically and
-without the matplotlib version, so the same run writes the same bytes.
+Every figure is saved through :func:`save`, at :data:`DPI` dots per inch,
+atomically and without the matplotlib version, so the same run writes the
+same bytes.
+
+The style is meant to be read by everyone at the width of a page: text of
+at least 9 pt, the colour-blind-safe palette of Okabe and Ito
+(:data:`OKABE_ITO`), and series told apart by line style and marker as well
+as by colour (:data:`SERIES`), so that no figure needs colour to be read.
 """
 import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import FancyArrowPatch
+from cycler import cycler
+from matplotlib import patheffects
+from matplotlib.patches import FancyArrowPatch, Patch
 
 from .. import _io
 from ..data import tracking
@@ -14,18 +22,40 @@ from ..data.routine import label_runs
 from ..data.tracking import bspline_curve
 from ..paths import FIGURES
 
+#: Resolution of saved figures (dots per inch).
+DPI = 200
+#: Resolution of figures shown inline in a notebook: sharp, without making the notebook heavy.
+INLINE_DPI = 120
+#: The Okabe-Ito palette (Okabe & Ito 2008, "Color universal design"), yellow left out (too light on white).
+OKABE_ITO = {"blue": "#0072B2", "orange": "#E69F00", "green": "#009E73", "vermillion": "#D55E00",
+             "purple": "#CC79A7", "sky blue": "#56B4E9", "black": "#000000"}
+#: One style per series, in order: a colour, a line style and a marker, all three different from the
+#: other series'. The default property cycle is its colours and line styles (markers are left to the
+#: plots whose points are few enough to mark, :func:`series`).
+SERIES = [dict(color=c, linestyle=ls, marker=m) for c, ls, m in zip(
+    OKABE_ITO.values(), ["-", "--", "-.", ":", (0, (5, 1.5, 1, 1.5, 1, 1.5)), (0, (8, 2)), (0, (1, 1))],
+    ["o", "s", "^", "D", "v", "P", "X"])]
+#: Hatches for filled areas of different series (bars, bands), in the order of :data:`SERIES`.
+HATCHES = ["", "//", "..", "xx", "\\\\", "oo", "++"]
+
 STYLE = {
-    "figure.dpi": 100,
-    "savefig.dpi": 100,
-    "font.size": 9,
-    "axes.titlesize": 10,
-    "axes.labelsize": 9,
-    "legend.fontsize": 8,
-    "xtick.labelsize": 8,
-    "ytick.labelsize": 8,
+    "figure.dpi": INLINE_DPI,
+    "savefig.dpi": DPI,
+    "font.size": 10,
+    "axes.titlesize": 11,
+    "axes.labelsize": 10,
+    "legend.fontsize": 9,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "figure.titlesize": 12,
+    "lines.linewidth": 1.5,
+    "lines.markersize": 5,
+    "axes.prop_cycle": (cycler(color=[s["color"] for s in SERIES])
+                        + cycler(linestyle=[s["linestyle"] for s in SERIES])),
     "axes.spines.top": False,
     "axes.spines.right": False,
     "image.cmap": "viridis",
+    "hatch.linewidth": 0.6,
     "svg.hashsalt": "vlmm",
 }
 
@@ -35,10 +65,22 @@ def setup():
     mpl.rcParams.update(STYLE)
 
 
+def series(k, markevery=None):
+    """The plotting keywords of the ``k``-th series (:data:`SERIES`, repeating after the last).
+
+    ``markevery`` thins the markers of a line with many points (matplotlib's
+    ``markevery``: an int marks every so many points).
+    """
+    style = dict(SERIES[k % len(SERIES)])
+    if markevery is not None:
+        style["markevery"] = markevery
+    return style
+
+
 def save(fig, name, folder=None):
     """Save ``fig`` as ``figures/<name>`` (atomic, reproducible bytes); return the path."""
     path = (FIGURES if folder is None else folder) / name
-    _io.savefig(fig, path, bbox_inches="tight")
+    _io.savefig(fig, path, dpi=DPI, bbox_inches="tight")
     return path
 
 
@@ -63,7 +105,7 @@ def memory_label(memory, names=None):
     return " ".join(str(names[a]) if names is not None else str(a) for a in memory)
 
 
-def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3.0, states=None):
+def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.4, radius=3.0, states=None):
     """Draw a (small) VLMM's automaton, states in the order behaviour visits them.
 
     The empty memory (the initial state) sits in the middle. The states of the
@@ -104,35 +146,57 @@ def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.34, radius=3
     for members, r, phase in ((ring, radius, 0.0), (inner, 0.5 * radius, 0.5)):
         t = np.pi / 2 - 2 * np.pi * (np.arange(len(members)) + phase) / max(len(members), 1)
         pos.update({q: (r * np.cos(a), r * np.sin(a)) for q, a in zip(members, t)})
+    # Arrows first, labels after: each label goes where the arc is farthest from every node and
+    # from the labels already placed, so no label covers a node or another label.
+    edges = []
     for i in pos:
         g = model.emission_probs(i)
         for a in np.flatnonzero(g > min_prob):
             j = model.transition(i, int(a))
-            if j not in pos:
-                continue
-            label = f"{names[a] if names is not None else a}:{g[a]:.2f}"
-            (x0, y0), (x1, y1) = pos[i], pos[j]
-            if i == j:
-                r = np.hypot(x0, y0) or 1.0
-                ux, uy = x0 / r, y0 / r
-                ax.add_patch(FancyArrowPatch((x0 + ux * node_size - uy * 0.15, y0 + uy * node_size + ux * 0.15),
-                                             (x0 + ux * node_size + uy * 0.15, y0 + uy * node_size - ux * 0.15),
-                                             connectionstyle="arc3,rad=-2.0", arrowstyle="-|>",
-                                             mutation_scale=8, lw=0.7, color="0.4"))
-                ax.text(x0 + ux * (node_size + 0.55), y0 + uy * (node_size + 0.55), label,
-                        ha="center", va="center", fontsize=6.5)
-                continue
-            ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle="arc3,rad=0.15",
-                                         arrowstyle="-|>", mutation_scale=8, lw=0.7, color="0.4",
-                                         shrinkA=15, shrinkB=15))
-            # The label sits beside the arc's midpoint, on the side the arc bends to.
-            dx, dy = x1 - x0, y1 - y0
-            mx, my = (x0 + x1) / 2 + 0.12 * dy, (y0 + y1) / 2 - 0.12 * dx
-            ax.text(mx, my, label, ha="center", va="center", fontsize=6.5,
-                    bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))
+            if j in pos:
+                edges.append((i, j, f"{names[a] if names is not None else a}:{g[a]:.2f}"))
+    centres = np.array(list(pos.values()))
+    placed = []
+    rad = 0.15
+    for i, j, label in edges:
+        x0, y0 = pos[i]
+        if i == j:
+            r = np.hypot(x0, y0) or 1.0
+            ux, uy = x0 / r, y0 / r
+            ax.add_patch(FancyArrowPatch((x0 + ux * node_size - uy * 0.15, y0 + uy * node_size + ux * 0.15),
+                                         (x0 + ux * node_size + uy * 0.15, y0 + uy * node_size - ux * 0.15),
+                                         connectionstyle="arc3,rad=-2.0", arrowstyle="-|>",
+                                         mutation_scale=9, lw=0.8, color="0.35"))
+            at = np.array([x0 + ux * (node_size + 0.6), y0 + uy * (node_size + 0.6)])
+        else:
+            # The chord shortened by a node's radius at either end, so the arrowhead touches the circle.
+            p0, p1 = np.array(pos[i], float), np.array(pos[j], float)
+            u = (p1 - p0) / np.linalg.norm(p1 - p0)
+            a0, a1 = p0 + u * node_size, p1 - u * node_size
+            ax.add_patch(FancyArrowPatch(tuple(a0), tuple(a1), connectionstyle=f"arc3,rad={rad}",
+                                         arrowstyle="-|>", mutation_scale=9, lw=0.8, color="0.35",
+                                         shrinkA=1, shrinkB=1))
+            # Points of the arc (a quadratic Bézier through arc3's control point) to choose from.
+            d = a1 - a0
+            control = (a0 + a1) / 2 + rad * np.array([d[1], -d[0]])
+            t = np.linspace(0.2, 0.8, 13)[:, None]
+            candidates = (1 - t) ** 2 * a0 + 2 * t * (1 - t) * control + t ** 2 * a1
+            # A label's box is about (0.8, 0.3) in data units at the default sizes: the clearance is
+            # from the box to the nearest node's circle and to the nearest other label's box.
+            half = np.array([0.4, 0.15])
+            to_node = np.maximum(np.abs(candidates[:, None] - centres[None]) - half, 0.0)
+            clear = np.min(np.linalg.norm(to_node, axis=2), axis=1) - node_size
+            if placed:
+                to_label = np.maximum(np.abs(candidates[:, None] - np.array(placed)[None]) - 2 * half, 0.0)
+                clear = np.minimum(clear, np.min(np.linalg.norm(to_label, axis=2), axis=1))
+            # The most clearance, up to 0.15: beyond that, the point nearest the arc's middle.
+            at = candidates[int(np.argmax(np.minimum(clear, 0.15) - 0.01 * np.abs(t[:, 0] - 0.5)))]
+        placed.append(at)
+        ax.text(*at, label, ha="center", va="center", fontsize=8.5, zorder=3,
+                bbox=dict(boxstyle="round,pad=0.12", fc="white", ec="none", alpha=0.9))
     for i, (x, y) in pos.items():
-        ax.add_patch(plt.Circle((x, y), node_size, fc="#dbe9f6" if i else "#fde0c5", ec="0.2", lw=0.8))
-        ax.text(x, y, memory_label(memories[i], names), ha="center", va="center", fontsize=7.5)
+        ax.add_patch(plt.Circle((x, y), node_size, fc="#d6eaf8" if i else "#fde0c5", ec="0.2", lw=0.9, zorder=2))
+        ax.text(x, y, memory_label(memories[i], names), ha="center", va="center", fontsize=9.5, zorder=2)
     lim = radius + 1.0
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
@@ -153,9 +217,16 @@ def memory_histogram(ax, lengths, max_memory, title=None, color="C0"):
     return counts
 
 
-# Movement colours shared by every figure.
-MOVEMENT_COLOURS = {"A": "#4c72b0", "B": "#dd8452", "S": "#55a868",
-                    "E1": "#4c72b0", "E2": "#dd8452", "E3": "#c44e52"}
+# Movement colours shared by every figure (Okabe-Ito), and hatches so that they differ without colour.
+MOVEMENT_COLOURS = {"A": OKABE_ITO["blue"], "B": OKABE_ITO["orange"], "S": OKABE_ITO["green"],
+                    "E1": OKABE_ITO["blue"], "E2": OKABE_ITO["orange"], "E3": OKABE_ITO["vermillion"]}
+MOVEMENT_HATCHES = {"A": "", "B": "//", "S": "..", "E1": "", "E2": "//", "E3": "xx"}
+
+
+def text_colour(colour):
+    """Black or white, whichever reads better on ``colour`` (by its relative luminance)."""
+    r, g, b = (c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in mpl.colors.to_rgb(colour))
+    return "black" if 0.2126 * r + 0.7152 * g + 0.0722 * b > 0.18 else "white"
 
 
 def silhouette(ax, control, color="0.25", alpha=1.0, offset=(0.0, 0.0), edge=None, lw=0.6):
@@ -177,10 +248,10 @@ def routine_timeline(ax, labels, fps, y=0.0, height=1.0):
     labels = np.asarray(labels)
     starts, ends = label_runs(labels)
     for s, e in zip(starts, ends):
-        ax.add_patch(plt.Rectangle((s / fps, y), (e - s) / fps, height,
-                                   color=MOVEMENT_COLOURS.get(labels[s], "0.6"), lw=0))
+        colour = MOVEMENT_COLOURS.get(labels[s], "0.6")
+        ax.add_patch(plt.Rectangle((s / fps, y), (e - s) / fps, height, color=colour, lw=0))
         ax.text((s + e) / 2 / fps, y + height / 2, labels[s], ha="center", va="center",
-                color="white", fontsize=8, fontweight="bold")
+                color=text_colour(colour), fontsize=9, fontweight="bold")
     ax.set_xlim(0, labels.size / fps)
     return starts, ends
 
@@ -216,12 +287,12 @@ def shape_representation(frame, background, control, n_control=32):
     fig, (a, b) = plt.subplots(1, 2, figsize=(7.2, 3.8))
     a.imshow(frame, cmap="gray", vmin=0, vmax=255)
     a.set_title("(i) video frame")
-    b.plot(boundary[:, 0], boundary[:, 1], color="0.7", lw=3, label="segmented boundary")
-    b.plot(*np.vstack([curve, curve[:1]]).T, color="C3", lw=1.2, label="closed cubic B-spline")
+    b.plot(boundary[:, 0], boundary[:, 1], "-", color="0.7", lw=3, label="segmented boundary")
+    b.plot(*np.vstack([curve, curve[:1]]).T, "-", color="C3", lw=1.2, label="closed cubic B-spline")
     b.plot(*np.vstack([control, control[:1]]).T, ":", color="C0", lw=0.7)
     b.plot(control[:, 0], control[:, 1], "o", color="C0", ms=3.5, label=f"{n_control} control points")
     for k in (0, 4, 8, 16, 24):
-        b.annotate(str(k + 1), control[k], textcoords="offset points", xytext=(4, 3), fontsize=7,
+        b.annotate(str(k + 1), control[k], textcoords="offset points", xytext=(4, 3), fontsize=9,
                    color="C0")
     b.plot(*ref, "*", color="C1", ms=12, mec="k", mew=0.5, label="reference point")
     b.set_title("(ii) tracked shape")
@@ -266,7 +337,9 @@ def contour_strip(ax, C, every=2, per_row=25, spacing=(0.42, 0.8), color="0.2", 
 
     Used for synthesis strips (Figure 9): frame ``i * every`` goes to row
     ``i // per_row``, column ``i % per_row``. ``labels`` (one per frame, e.g.
-    the movement) colours each contour.
+    the movement) colours each contour, names each run of drawn contours of
+    one label (above its first contour in each row, so the movements are
+    told apart without colour) and gives the strip a legend.
     """
     from matplotlib.collections import PolyCollection
     frames = np.arange(0, len(C), every)
@@ -278,6 +351,19 @@ def contour_strip(ax, C, every=2, per_row=25, spacing=(0.42, 0.8), color="0.2", 
     colours = [color if labels is None else MOVEMENT_COLOURS.get(str(labels[f]), color) for f in frames]
     ax.add_collection(PolyCollection(curves, facecolors=colours, edgecolors="none"))
     rows = (len(frames) - 1) // per_row + 1
+    if labels is not None:
+        shown = np.array([str(labels[f]) for f in frames])
+        for k in range(frames.size):
+            if k == 0 or shown[k] != shown[k - 1] or col[k] == 0:
+                # Beside the head of the run's first contour, haloed so that a neighbour's arm does not hide it.
+                ax.text(col[k] * spacing[0] - 0.06, row[k] * spacing[1] - 0.4, shown[k], ha="right", va="top",
+                        fontsize=9, fontweight="bold", color="0.1",
+                        path_effects=[patheffects.withStroke(linewidth=2.5, foreground="white")])
+        present = sorted(set(shown), key=lambda v: (v not in MOVEMENT_COLOURS, list(MOVEMENT_COLOURS).index(v)
+                                                    if v in MOVEMENT_COLOURS else 0, v))
+        ax.legend(handles=[Patch(color=MOVEMENT_COLOURS.get(v, color), label=v) for v in present],
+                  title="nearest training movement", ncol=len(present), loc="lower right",
+                  bbox_to_anchor=(1.0, 1.0), frameon=False, borderaxespad=0.2)
     ax.set_xlim(-0.4, per_row * spacing[0])
     ax.set_ylim(rows * spacing[1] - 0.4, -0.45)
     ax.set_aspect("equal")
@@ -288,11 +374,13 @@ def prediction_error(ax, results, fps, every=5, title=None):
     """E_T against T with mean ± mean absolute deviation bars (Figures 4 and 10).
 
     ``results`` maps a label to a :class:`vlmm.prediction.PredictionError`.
-    Bars are drawn every ``every`` frames, staggered so they do not overlap.
+    Each series has its own colour, line style and marker (:func:`series`);
+    bars and markers are drawn every ``every`` frames, staggered so they do
+    not overlap.
     """
     for k, (label, r) in enumerate(results.items()):
-        line, = ax.plot(r.T, r.mean, lw=1.4, label=label)
         sel = np.arange(k % every, r.T.size, every)
+        line, = ax.plot(r.T, r.mean, lw=1.5, label=label, **series(k, markevery=list(sel)))
         ax.errorbar(r.T[sel], r.mean[sel], yerr=r.mad[sel], fmt="none", ecolor=line.get_color(),
                     elinewidth=0.8, capsize=2, alpha=0.8)
     ax.set_xlabel(f"T (frames ahead, {fps} fps)")
@@ -322,11 +410,11 @@ def extrapolation(axes, C, at, predicted, history=12, every=2):
         for k, p in enumerate(pred):
             if np.all(np.isfinite(p)):
                 pts = bspline_curve(p.reshape(-1, 2), 160)
-                ax.plot(*np.vstack([pts, pts[:1]]).T, lw=0.8, color=cmap(k / max(len(pred) - 1, 1)))
+                ax.plot(*np.vstack([pts, pts[:1]]).T, "-", lw=0.8, color=cmap(k / max(len(pred) - 1, 1)))
         ax.set_aspect("equal")
         ax.invert_yaxis()
         ax.axis("off")
-        ax.set_title(f"frame {t}", fontsize=8)
+        ax.set_title(f"frame {t}", fontsize=9)
 
 
 def template_strip(ax, model, template, spacing=0.45, color="0.25"):
@@ -336,7 +424,7 @@ def template_strip(ax, model, template, spacing=0.45, color="0.25"):
         key = model.key_of_[p]
         silhouette(ax, C[p].reshape(-1, 2) - 0.5, color="C3" if key >= 0 else color, offset=(k * spacing, 0.0))
         if key >= 0:
-            ax.text(k * spacing, 0.45, f"k{key + 1}", ha="center", va="top", fontsize=8, color="C3")
+            ax.text(k * spacing, 0.45, f"k{key + 1}", ha="center", va="top", fontsize=9, color="C3")
     ax.set_xlim(-0.3, max(len(template) * spacing, 2.5))
     ax.set_ylim(0.5, -0.42)
     ax.set_aspect("equal")
@@ -350,7 +438,7 @@ def key_poses(axes, model):
         for p in members:
             silhouette(ax, C[p].reshape(-1, 2), color="0.25", alpha=0.6)
         ax.set_title(f"k{g + 1}: prototype{'s' if len(members) > 1 else ''} "
-                     + ", ".join(str(p) for p in members), fontsize=8)
+                     + ", ".join(str(p) for p in members), fontsize=9)
         ax.set_aspect("equal")
         ax.invert_yaxis()
         ax.axis("off")
@@ -426,13 +514,13 @@ def draw_key_model(ax, model, min_prob=0.0, radius=3.0, pose_size=1.1):
             # The middle of the arc3 curve: half the control point's offset from the chord's midpoint.
             dx, dy = x1 - x0, y1 - y0
             ax.text((x0 + x1) / 2 + 0.5 * rad * dy, (y0 + y1) / 2 - 0.5 * rad * dx, f"{probs[i, j]:.2f}{n_tpl}",
-                    ha="center", va="center", fontsize=6.5,
+                    ha="center", va="center", fontsize=8.5,
                     bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.85))
     for i, members in enumerate(model.keys_):
         contour = C[members[0]].reshape(-1, 2)
         centred = (contour - contour.mean(axis=0)) * np.array([1.0, -1.0]) * pose_size / 0.45
         silhouette(ax, centred, color="C3", offset=tuple(pos[i]))
-        ax.text(pos[i, 0], pos[i, 1] - 0.75 * pose_size, f"k{i + 1}", ha="center", va="top", fontsize=9,
+        ax.text(pos[i, 0], pos[i, 1] - 0.75 * pose_size, f"k{i + 1}", ha="center", va="top", fontsize=10,
                 color="C3", fontweight="bold")
     lim = radius + 1.3
     ax.set_xlim(-lim, lim)
@@ -448,7 +536,7 @@ def humanoid_strip(images, ax, labels=None):
     if labels is not None:
         w = images[0].shape[1]
         for k, lab in enumerate(labels):
-            ax.text((k + 0.5) * w, images[0].shape[0] - 8, lab, ha="center", fontsize=7, color="0.3")
+            ax.text((k + 0.5) * w, images[0].shape[0] - 8, lab, ha="center", fontsize=9, color="0.2")
 
 
 def calibration(table, levels, paper_states):
@@ -480,7 +568,8 @@ def calibration(table, levels, paper_states):
     for i, name in enumerate(names):
         for j, definition in enumerate(definitions):
             ax = axes[i, j]
-            for N, marker, color in zip(paper_states[name], ("o", "s"), ("#0072B2", "#D55E00")):
+            colours = (OKABE_ITO["blue"], OKABE_ITO["vermillion"])
+            for N, marker, color in zip(paper_states[name], ("o", "s"), colours):
                 for base, ls in (("nats", "-"), ("bits", "--")):
                     s = summary.loc[(name, definition, base, N)]
                     ax.errorbar(s.index, s["median"], yerr=[s["median"] - s["low"], s["high"] - s["median"]],
@@ -496,12 +585,12 @@ def calibration(table, levels, paper_states):
                 where = f"not bracketed ({row.bracketed.iloc[0]})" if len(row) else ""
             ax.set_yscale("log")
             ax.set_title(f"{name}: {'automaton states |Q|' if definition == 'states' else 'PST nodes'}; {where}",
-                         fontsize=9)
+                         fontsize=10)
             ax.set_xlabel("performer variability (0 = identical repetitions, 1 = the stress test)")
             ax.set_ylabel("prototype VLMM count (dotted: paper)")
             if i == 0 and j == 0:
-                ax.legend(fontsize=7, frameon=False)
+                ax.legend(frameon=False)
     fig.suptitle("Calibration: our prototype VLMMs' state counts against how variable the performer is "
-                 "(median, min-max over replicates)", fontsize=10)
+                 "(median, min-max over replicates)", fontsize=11)
     fig.tight_layout()
     return fig

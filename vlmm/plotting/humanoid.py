@@ -33,7 +33,7 @@ LIMB = "#4a79b0"
 JOINT = "#24466e"
 HEAD = "#e0b48c"
 HEAD_RADIUS = 0.11
-LEFT, RIGHT, TRUNK = "#c44e52", "#4c72b0", "#555555"
+LEFT, RIGHT, TRUNK = "#D55E00", "#0072B2", "#555555"  # Okabe-Ito vermillion and blue, as in the stick figures
 
 
 @dataclass(frozen=True)
@@ -222,7 +222,8 @@ def synthesis_strips(X_gait, X_acting, fps_gait, fps_acting, source="the prototy
     images = render(X_acting[shown], window_size=(150, 210))
     fig, axes = plt.subplots(3, 1, figsize=(11, 7.8), gridspec_kw=dict(height_ratios=[0.75, 1.1, 1.1]))
     gait_strip(axes[0], X_gait, every=tenth,
-               title=f"(a) gait: {len(X_gait) / fps_gait:.0f} s synthesised by {source}, every 0.1 s (left leg red)")
+               title=f"(a) gait: {len(X_gait) / fps_gait:.0f} s synthesised by {source}, every 0.1 s "
+               "(left leg red and solid, right leg blue and dashed)")
     humanoid_strip(gait_images, axes[1], labels=[f"{f / fps_gait:.1f} s" for f in shown_gait])
     axes[1].set_title("(b) gait: its first second rendered, every 0.1 s", fontsize=10)
     humanoid_strip(images, axes[2], labels=[f"{f / fps_acting:.0f} s" for f in shown])

@@ -9,7 +9,7 @@ import numpy as np
 from matplotlib.patches import Patch
 
 from ..data.routine import label_runs
-from .figures import MOVEMENT_COLOURS
+from .figures import HATCHES, MOVEMENT_COLOURS, MOVEMENT_HATCHES, series
 
 
 def accuracy_bars(ax, table, modes, methods, title=None):
@@ -21,8 +21,9 @@ def accuracy_bars(ax, table, modes, methods, title=None):
     table : pandas.DataFrame
         ``method, mode, accuracy, n`` rows of one data set.
     modes, methods : list of str
-        Their order; each method keeps its colour (``C0``, ``C1``, ... in
-        ``methods`` order), and a group holds the methods that have a row in it.
+        Their order; each method keeps its colour and hatch (:data:`~vlmm.plotting.figures.SERIES`,
+        :data:`~vlmm.plotting.figures.HATCHES`, in ``methods`` order), and a group holds the methods that
+        have a row in it.
     """
     per_group = max(int((table["mode"] == m).sum()) for m in modes)
     width = 0.8 / per_group
@@ -33,12 +34,13 @@ def accuracy_bars(ax, table, modes, methods, title=None):
         for j, method in enumerate(present):
             acc = float(rows.loc[rows["method"] == method, "accuracy"].iloc[0])
             x = g - 0.4 + (j + 0.5) * width
-            ax.bar(x, acc, width * 0.9, color=f"C{methods.index(method)}",
-                   label=None if method in labelled else method)
-            ax.text(x, acc + 0.01, f"{acc:.2f}", ha="center", va="bottom", fontsize=6)
+            k = methods.index(method)
+            ax.bar(x, acc, width * 0.9, color=series(k)["color"], hatch=HATCHES[k % len(HATCHES)], edgecolor="white",
+                   lw=0, label=None if method in labelled else method)
+            ax.text(x, acc + 0.01, f"{acc:.2f}", ha="center", va="bottom", fontsize=8)
             labelled.add(method)
     ax.set_xticks(range(len(modes)), [f"{m}\n(n = {int(table[table['mode'] == m]['n'].iloc[0])})"
-                                      for m in modes], fontsize=7)
+                                      for m in modes], fontsize=9)
     ax.set_ylim(0, 1.1)
     ax.set_yticks(np.linspace(0, 1, 6))
     ax.set_ylabel("accuracy")
@@ -47,7 +49,7 @@ def accuracy_bars(ax, table, modes, methods, title=None):
 
 
 def label_rows(ax, rows, fps, title=None):
-    """Per-frame movement labels as coloured bands, one row per recogniser (top to bottom).
+    """Per-frame movement labels as coloured, hatched bands, one row per recogniser (top to bottom).
 
     Parameters
     ----------
@@ -60,14 +62,16 @@ def label_rows(ax, rows, fps, title=None):
         for a, b in zip(*label_runs(labels)):
             if labels[a]:
                 ax.broken_barh([(a / fps, (b - a) / fps)], (-y - 0.4, 0.8),
-                               color=MOVEMENT_COLOURS.get(labels[a], "0.6"), lw=0)
-    ax.set_yticks(-np.arange(len(rows)), list(rows), fontsize=7)
+                               facecolor=MOVEMENT_COLOURS.get(labels[a], "0.6"),
+                               hatch=MOVEMENT_HATCHES.get(labels[a], ""), edgecolor="white", lw=0)
+    ax.set_yticks(-np.arange(len(rows)), list(rows), fontsize=9)
     ax.set_ylim(-len(rows) + 0.4, 0.6)
     ax.set_xlim(0, len(next(iter(rows.values()))) / fps)
     ax.set_xlabel("time (s)")
     present = sorted({str(v) for r in rows.values() for v in np.unique(r) if v})
-    ax.legend(handles=[Patch(color=MOVEMENT_COLOURS.get(v, "0.6"), label=v) for v in present], ncol=len(present),
-              loc="lower right", bbox_to_anchor=(1.0, 1.0), frameon=False, fontsize=7)
+    ax.legend(handles=[Patch(facecolor=MOVEMENT_COLOURS.get(v, "0.6"), hatch=MOVEMENT_HATCHES.get(v, ""),
+                             edgecolor="white", lw=0, label=v) for v in present], ncol=len(present),
+              loc="lower right", bbox_to_anchor=(1.0, 1.0), frameon=False)
     if title:
         ax.set_title(title, loc="left")
 
@@ -85,8 +89,8 @@ def gap_errors(ax, table, methods, title=None):
     for k, method in enumerate(methods):
         r = table[table["method"] == method].sort_values("gap_s", kind="stable")
         x = r["gap_s"].to_numpy() * (1 + 0.04 * (k - (len(methods) - 1) / 2))  # staggered so bars do not overlap
-        ax.errorbar(x, r["mean"], yerr=r["mad"], marker="o", ms=3, lw=1.2, capsize=2, elinewidth=0.8,
-                    label=method)
+        ax.errorbar(x, r["mean"], yerr=r["mad"], ms=4, lw=1.2, capsize=2, elinewidth=0.8,
+                    label=method, **series(k))
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xticks(gaps, [f"{g:g}" for g in gaps])
@@ -116,14 +120,14 @@ def gap_example(ax, truth, start, gap, fills, column, fps, context=None, title=N
     lo, hi = max(start - context, 0), min(start + gap + context, len(truth))
     t = np.arange(lo, hi) / fps
     ax.axvspan(start / fps, (start + gap) / fps, color="0.92", lw=0)
-    ax.plot(t, truth[lo:hi, column], color="k", lw=1.6, label="truth")
+    ax.plot(t, truth[lo:hi, column], "-", color="k", lw=1.6, label="truth")
     inside = np.arange(start, start + gap) / fps
     for k, (name, y) in enumerate(fills.items()):
-        ax.plot(inside, y, lw=1.1, color=f"C{k}", label=name)
+        ax.plot(inside, y, lw=1.3, ms=4, label=name, **series(k, markevery=max(gap // 6, 1)))
     ax.set_xlabel("time (s)")
     if title:
-        ax.set_title(title, fontsize=9)
-    plt.setp(ax.get_yticklabels(), fontsize=7)
+        ax.set_title(title, fontsize=10)
+    plt.setp(ax.get_yticklabels(), fontsize=9)
 
 
 def strike_predictions(ax, frames, truth, predictions, fps, title=None):
@@ -137,19 +141,20 @@ def strike_predictions(ax, frames, truth, predictions, fps, title=None):
     truth : ndarray, shape (n,)
         Frames to the next labelled strike, drawn thick and grey beneath.
     predictions : dict of str to ndarray, shape (n,)
-        Each method's prediction in frames, one line each (colours ``C0``, ``C1``, ... in order).
+        Each method's prediction in frames, one line each (:func:`~vlmm.plotting.figures.series` in order).
     fps : float
     title : str, optional
     """
     t_ms = 1000 / fps
-    ax.plot(frames * t_ms / 1000, truth * t_ms, color="k", lw=2.5, alpha=0.35, label="truth (labels)")
-    for label, p in predictions.items():
-        ax.plot(frames * t_ms / 1000, p * t_ms, lw=1, label=label)
+    ax.plot(frames * t_ms / 1000, truth * t_ms, "-", color="k", lw=2.5, alpha=0.35, label="truth (labels)")
+    for k, (label, p) in enumerate(predictions.items()):
+        ax.plot(frames * t_ms / 1000, p * t_ms, lw=1.1, ms=4, label=label,
+                **series(k, markevery=max(len(frames) // 12, 1)))
     ax.set_xlabel("test time (s)")
     ax.set_ylabel("time to the next foot strike (ms)")
     if title:
         ax.set_title(title)
-    ax.legend(frameon=False, fontsize=7)
+    ax.legend(frameon=False)
 
 
 def error_by_lead(ax, table, title=None):
@@ -162,7 +167,8 @@ def error_by_lead(ax, table, title=None):
         :func:`vlmm.events.error_by_lead`: one row per lead-time bin, one column per method.
     title : str, optional
     """
-    table.plot(ax=ax, marker="o", ms=3, lw=1, legend=False)
+    for k, column in enumerate(table.columns):
+        ax.plot(table.index, table[column], ms=4, lw=1.2, label=column, **series(k))
     ax.set_xlabel("true time to the strike (ms)")
     ax.set_ylabel("mean absolute error (ms)")
     if title:

@@ -11,7 +11,9 @@ import numpy as np
 
 from ..data.datasets import GAIT_MARKERS
 
-LEFT, RIGHT, TRUNK = "#c44e52", "#4c72b0", "0.3"
+# Okabe-Ito vermillion and blue; the far (right) leg is also dashed, so the legs differ without colour.
+LEFT, RIGHT, TRUNK = "#D55E00", "#0072B2", "0.3"
+LINESTYLE = {"L": "-", "R": (0, (3, 1.5))}
 # Bones as pairs of points; "hip" and "trunk", "pelvis" are derived points.
 _LEG = (("hip", "LEK"), ("LEK", "LM"), ("LM", "HEE"), ("HEE", "MT2"), ("MT2", "LM"))
 
@@ -55,9 +57,10 @@ def gait_strip(ax, X, names=GAIT_MARKERS, every=10, spacing=0.35, title=None):
     for s, colour in (("R", RIGHT), ("L", LEFT)):  # the far (right) leg first, the near one over it
         for a, b in _LEG:
             pa, pb = P[s + a], P[s + b]
-            ax.plot(np.stack([pa[:, 1], pb[:, 1]]) + shift, np.stack([pa[:, 2], pb[:, 2]]), color=colour, lw=1.2)
+            ax.plot(np.stack([pa[:, 1], pb[:, 1]]) + shift, np.stack([pa[:, 2], pb[:, 2]]), color=colour, lw=1.2,
+                    ls=LINESTYLE[s])
     ax.plot(np.stack([P["trunk"][:, 1], P["pelvis"][:, 1]]) + shift,
-            np.stack([P["trunk"][:, 2], P["pelvis"][:, 2]]), color=TRUNK, lw=1.6)
+            np.stack([P["trunk"][:, 2], P["pelvis"][:, 2]]), color=TRUNK, lw=1.6, ls="-")
     ax.set_aspect("equal")
     ax.axis("off")
     if title:
