@@ -20,6 +20,7 @@ Notebooks are rendered with their stored outputs (``nb_execution_mode =
 MathJax 4 from a CDN), and ipywidgets' CDN scripts are not added.
 """
 import posixpath
+import sys
 from pathlib import Path
 
 import mathjax
@@ -31,7 +32,9 @@ project = "vlmm"
 author = "the vlmm authors"
 html_title = "vlmm: variable length Markov models of behaviour"
 
-extensions = ["myst_nb"]
+sys.path.insert(0, str(Path(__file__).parent))
+# alt_text.py (this folder): alt text for every image, from its caption or its cell (the notebooks carry none).
+extensions = ["myst_nb", "alt_text"]
 root_doc = "index"
 # The course guide (reading order, study and run times), the chapters, the
 # pages of book/, and the worked solutions once `notebooks/solutions/` exists

@@ -117,3 +117,10 @@ def test_the_motion_capture_example_runs(tmp_path, monkeypatch, capsys):
     exec(compile(code, "README motion example", "exec"), scope)
     assert 0 < float(capsys.readouterr().out.strip()) < 0.2
     assert scope["X"].shape[0] == 250 and scope["X"].shape[2] == 3
+
+
+def test_the_reports_gallery_is_thumbnails_linking_to_each_figure():
+    block = _readme.block("gallery", "../")
+    cells = re.findall(r"^\| \[!\[([^\]]+)\]\(([^)]+)\)\]\(([^)]+)\) \|", block, re.M)
+    assert len(cells) == len(_readme.GALLERY)
+    assert all(alt.strip() and image == link and not alt.startswith("(") for alt, image, link in cells)

@@ -164,16 +164,21 @@ def _plain(text):
     return text.replace("[", "(").replace("]", ")").replace("|", "/").replace("*", "")
 
 
+def alt_text(caption, shows):
+    """An image's alt text: the paper's caption, or what the figure shows for a figure beyond the paper."""
+    return _plain(caption if not caption.startswith("(") else shows)
+
+
 def gallery(base=""):
-    """Every figure beside the paper's caption, what it shows and each claim's verdict with its numbers."""
+    """Every figure (a thumbnail linking to it) beside the paper's caption, what it shows and each claim's verdict."""
     table = _table()
     lines = ["| | Paper's caption | What it shows; the claim on our data | Notebook |",
              "|---|---|---|---|"]
     for fig, caption, shows, prefix, notebooks in GALLERY:
-        _figure(fig, "gallery")
+        path = f"{base}figures/{_figure(fig, 'gallery')}"
         claim = _summary(table, prefix) if prefix else ""
-        shows = re.sub(r"\]\((figures/)", rf"]({base}\1", shows)
-        lines.append(f"| ![{_plain(caption)}]({base}figures/{fig}) | {caption} | {shows}{claim} | "
+        text = re.sub(r"\]\((figures/)", rf"]({base}\1", shows)
+        lines.append(f"| [![{alt_text(caption, shows)}]({path})]({path}) | {caption} | {text}{claim} | "
                      f"{_links(notebooks, base)} |")
     return "\n".join(lines) + "\n"
 
@@ -183,8 +188,7 @@ def thumbnails(base=""):
     cells = []
     for fig, caption, shows, _, notebooks in GALLERY:
         path = f"{base}figures/{_figure(fig, 'thumbnails')}"
-        alt = _plain(caption if not caption.startswith("(") else shows)
-        cells.append(f"[![{alt}]({path})]({path})<br>{SHORT[fig]} · {_links(notebooks, base)}")
+        cells.append(f"[![{alt_text(caption, shows)}]({path})]({path})<br>{SHORT[fig]} · {_links(notebooks, base)}")
     cells += [""] * (-len(cells) % COLUMNS)
     rows = [cells[i:i + COLUMNS] for i in range(0, len(cells), COLUMNS)]
     lines = ["|" + " |" * COLUMNS, "|" + "---|" * COLUMNS]
