@@ -13,6 +13,16 @@ per problem, on
   uncaught exceptions and resources that fail to load (404s on the server
   are reported too);
 * an image whose ``naturalWidth`` is 0 once the page has loaded;
+* an image without alt text: no ``alt``, an empty one, or one that is only
+  a file name (what docutils writes for an image that has none; the site's
+  alt text comes from captions, ``book/alt_text.py``);
+* content wider than the page, in a window :data:`WINDOW` wide: the page
+  scrolls sideways (the document is wider than the window), or a block of
+  the article (a paragraph's ``pre``, a table, an image, a cell's output,
+  displayed maths) reaches past the article's right edge or scrolls
+  sideways inside its own box (``scrollWidth > clientWidth``). A box that
+  scrolls is not a fix: long lines wrap and tables wrap their cells
+  (``book/_static/book.css``);
 * a link to a page, anchor or file of the site that does not exist;
 * an equation MathJax did not typeset: a ``math`` element without MathJax's
   output, a MathJax error, or text outside code that still reads ``$…$``,
@@ -31,6 +41,7 @@ import argparse
 import functools
 import http.server
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -45,6 +56,8 @@ INSTALL_HINT = (
     "book-check needs Debian's Chromium and its driver: "
     "sudo apt-get install chromium chromium-driver"
 )
+# The window the pages are laid out in (a laptop's browser, maximised).
+WINDOW = (1400, 1000)
 # Without these a headless Chromium on a machine with no network waits on
 # connections (sync, updates, QUIC probes) it will never get.
 CHROMIUM_FLAGS = [
@@ -57,7 +70,7 @@ CHROMIUM_FLAGS = [
     "--disable-component-update",
     "--disable-sync",
     "--disable-dev-shm-usage",
-    "--window-size=1280,1000",
+    f"--window-size={WINDOW[0]},{WINDOW[1]}",
     "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
 ]
 SCREENSHOT_HEIGHT = 2400
@@ -87,9 +100,32 @@ Promise.race([Promise.all([...settled, typeset]), timeout]).then(() => {
     for (const match of node.textContent.matchAll(pattern)) raw.push(match[0].slice(0, 80));
   }
   const math = Array.from(document.querySelectorAll(".math"));
+  const article = document.querySelector(".bd-article") || document.querySelector("main") || document.body;
+  const edge = article.getBoundingClientRect().right;
+  const blocks = "pre, table, img, .cell_output > *, mjx-container[display], .pst-scrollable-table-container, "
+               + "div.highlight, .output, blockquote, dl, ul, ol, p";
+  const describe = el => {
+    const what = el.tagName.toLowerCase() + (el.className && typeof el.className === "string"
+                 ? "." + el.className.trim().split(/\s+/).slice(0, 2).join(".") : "");
+    return what + ": " + (el.innerText || el.getAttribute("src") || "").trim().replace(/\s+/g, " ").slice(0, 60);
+  };
+  const wide = [];
+  for (const el of article.querySelectorAll(blocks)) {
+    const box = el.getBoundingClientRect();
+    if (box.width === 0 || el.closest("details:not([open])")) continue;
+    const past = Math.round(box.right - edge);
+    const inner = el.scrollWidth - el.clientWidth;
+    if (past > 1) wide.push(`${describe(el)} (${past} px past the article's edge)`);
+    else if (el.clientWidth > 0 && inner > 1 && getComputedStyle(el).overflowX !== "visible")
+      wide.push(`${describe(el)} (scrolls sideways by ${inner} px)`);
+  }
   done({
     timedOut: timedOut,
-    images: images.map(img => ({src: img.currentSrc || img.src, width: img.naturalWidth})),
+    images: images.map(img => ({src: img.currentSrc || img.src, width: img.naturalWidth,
+                                alt: img.getAttribute("alt")})),
+    pageWidth: document.documentElement.scrollWidth,
+    windowWidth: document.documentElement.clientWidth,
+    wide: wide,
     math: math.length,
     untypeset: math.filter(el => !el.querySelector("mjx-container"))
                    .map(el => el.textContent.trim().slice(0, 80)),
@@ -198,6 +234,15 @@ def local_file(site, url):
     return path, unquote(parts.fragment)
 
 
+def has_alt_text(alt, src):
+    """Whether an image's alt text says something: not missing, not blank, not just a file name."""
+    alt = (alt or "").strip()
+    if not alt:
+        return False
+    name = unquote(urlsplit(src).path).rsplit("/", 1)[-1]
+    return alt.rsplit("/", 1)[-1] != name and not re.fullmatch(r"\S+\.(png|jpe?g|gif|svg|webp)", alt, re.I)
+
+
 def is_solution(path):
     """Whether a path or URL path of the site names a worked solution (notebooks/solutions/, *-solutions.*)."""
     parts = unquote(path).strip("/").split("/")
@@ -241,6 +286,12 @@ def check(site, browser, server, student=False):
         for image in found["images"]:
             if image["width"] == 0:
                 problems.append(f"{name}: image does not load: {image['src']}")
+            if not has_alt_text(image["alt"], image["src"]):
+                problems.append(f"{name}: image without alt text: {image['src']}")
+        if found["pageWidth"] > found["windowWidth"]:
+            problems.append(f"{name}: the page scrolls sideways ({found['pageWidth']} px wide in a "
+                            f"{found['windowWidth']} px window)")
+        problems += [f"{name}: wider than the page: {block}" for block in found["wide"]]
         counts["images"] += len(found["images"])
         counts["equations"] += found["math"]
         problems += [f"{name}: equation not typeset: {text}" for text in found["untypeset"]]
