@@ -294,3 +294,36 @@ def table(folder=None):
     _real_motion(rows, folder)
     _measured_claims(rows, folder)
     return pd.DataFrame(rows)
+
+
+def _short(ours):
+    """The headline of an ``ours`` string: the value and its interval, or the share holding, without the rest."""
+    text = str(ours)
+    for cut in (" (geometric mean", "; median", " (95% CI"):
+        if cut in text:
+            text = text.split(cut)[0]
+    return text
+
+
+def compact_html(table):
+    """The comparison as one compact HTML table (quantity, data set, paper, ours, verdict, stress test), each
+    row's full reason (and the full value) behind a ``<details>`` under it: notebook 07 and the site show it.
+
+    >>> t = pd.DataFrame([dict(quantity="q", dataset="d", paper=1, ours="2 (geometric mean, 95% CI)",
+    ...                        verdict="holds", stress_test="", why="because <b>")])
+    >>> "<details><summary>why</summary>" in compact_html(t) and "&lt;b&gt;" in compact_html(t)
+    True
+    """
+    from html import escape
+    head = ("<table class='vlmm-compact'><thead><tr><th>quantity</th><th>data set</th><th>paper</th>"
+            "<th>ours</th><th>verdict</th><th>stress test</th></tr></thead><tbody>")
+    rows = []
+    for r in table.itertuples():
+        stress = str(r.stress_test).split(":")[0] if str(r.stress_test) else ""
+        details = escape(f"{r.ours}. Stress test: {r.stress_test}. " if r.stress_test else f"{r.ours}. ")
+        details += escape(str(r.why))
+        rows.append(f"<tr><td>{escape(str(r.quantity))}</td><td>{escape(str(r.dataset))}</td>"
+                    f"<td>{escape(str(r.paper))}</td><td>{escape(_short(r.ours))}</td><td>{escape(str(r.verdict))}</td>"
+                    f"<td>{escape(stress)}</td></tr><tr><td colspan='6'><details><summary>why</summary>"
+                    f"{details}</details></td></tr>")
+    return head + "".join(rows) + "</tbody></table>"
