@@ -11,15 +11,17 @@ from vlmm.paths import FIGURES
 
 #: The digest of the calibration rule (its constants and the functions that read the sweep). Changing the rule
 #: is a deliberate commit that updates this digest; it was pinned before the sweep was first run.
-DIGEST = "ef45c3389926a0f0"
+DIGEST = "79011a3ce564df1e"
 
 
 def _rule_text():
+    """The rule's constants and the source of the functions that read the sweep (from the table's reshaping to
+    the levels: everything between ``def _cube`` and ``def calibrated_levels``)."""
     constants = (calibration.LEVELS, calibration.REPLICATES, calibration.DEFINITIONS, calibration.PRIMARY,
                  calibration.BASES, calibration.BASE, calibration.DIGITS, calibration.BOOTSTRAP, calibration.SEED,
                  calibration.CONFIDENCE, paper.PROTOTYPE_STATES, paper.EPSILON)
-    functions = (calibration.crossing, calibration._distance, calibration.levels, calibration._cube)
-    return repr(constants) + "".join(inspect.getsource(f) for f in functions)
+    source = inspect.getsource(calibration)
+    return repr(constants) + source[source.index("def _cube"):source.index("def calibrated_levels")]
 
 
 def test_the_rule_is_pinned():

@@ -135,10 +135,9 @@ def test_fragility_is_measured_on_the_committed_replicates(committed):
 
 def test_the_two_conditions_differ_in_the_performer_only():
     """Replicate r has the same seeds in both conditions; the calibrated one reads its level from the calibration."""
-    jobs = claims._study_jobs(("markers",), {"calibrated": 2, "stress test": 1})
-    assert [(c, r) for c, (_, r, _) in jobs] == [("calibrated", 0), ("calibrated", 1), ("stress test", 0)]
-    assert jobs[0][1][2]["variability"] == datasets.calibrated_variability("markers")
-    assert jobs[2][1][2]["variability"] == datasets.STRESS_VARIABILITY == 1.0
+    assert claims.condition_variability("markers", "calibrated") == datasets.calibrated_variability("markers")
+    assert claims.condition_variability("markers", "stress test") == datasets.STRESS_VARIABILITY == 1.0
+    assert claims.CONDITION_REPLICATES == {"calibrated": claims.REPLICATES, "stress test": 10}
     with pytest.raises(ValueError, match="condition must be one of"):
         claims.condition_variability("markers", "calibrate")
 

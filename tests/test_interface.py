@@ -170,9 +170,14 @@ def test_issue_9_snippet_runs_as_written(name, tmp_path):
 
 @pytest.mark.parametrize("name", ["silhouette", "markers"])
 def test_default_window_is_the_replications(name):
-    """With the paper's settings and the data set's seed, ``window="auto"`` makes exactly the notebooks' prototypes."""
+    """The replication's derivative windows are the rule's choice (``window="auto"``) on the first release's data.
+
+    With the paper's settings and the data set's seed, ``window="auto"`` on the first release's performer
+    (variability 1, regenerated in memory) makes exactly the prototypes the same settings make there. The
+    windows are kept for the calibrated data (experiments.SETTINGS says why).
+    """
     from vlmm import datasets, experiments
-    ds = datasets.load(name)
+    ds = datasets.synthesise(name, datasets.PARAMS[name]["seed"], datasets.STRESS_VARIABILITY)
     s = experiments.SETTINGS[name]
     model = PrototypeVLMM(n_prototypes=s.n_prototypes, lam=s.lam, rng=s.seed, max_memory=1)
     assert model.window == "auto"

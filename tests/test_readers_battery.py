@@ -472,9 +472,14 @@ def _data_set(folder, arrays=None, raw=None, manifest=None):
     if manifest is None:
         manifest = {"format": datasets.FORMAT, "version": datasets.VERSION, "files": {},
                     "datasets": {"markers": {"file": path.name, "sha256": _io.sha256(path),
-                                             "generator": datasets._generator("markers")}}}
+                                             "generator": _recorded_generator()}}}
     (folder / datasets.MANIFEST).write_text(manifest if isinstance(manifest, str) else json.dumps(manifest))
     return path
+
+
+def _recorded_generator():
+    """The generator record of the committed markers data (what ``datasets.status`` compares against)."""
+    return json.loads((paths.DATA / datasets.MANIFEST).read_text())["datasets"]["markers"]["generator"]
 
 
 def _edit(arrays, **changes):
@@ -492,7 +497,7 @@ NPZ_CASES = {
     "C_other_width": (lambda a: _edit(a, train1_C=a["train1_C"][:, :30]),
                       "train1_C has 30 columns, train0_C 39"),
     "labels_shorter": (lambda a: _edit(a, train0_labels=a["train0_labels"][:-5]),
-                       "train0_labels has 1326 frames, train0_C 1331"),
+                       r"train0_labels has \d+ frames, train0_C \d+"),
     "rep_missing": (lambda a: _edit(a, train2_rep=None), "has no train2_rep"),
     "C_outside_unit_cube": (lambda a: _edit(a, test0_C=a["test0_C"] + 2), r"test0_C has values outside \[0, 1\]"),
     "C_nan": (lambda a: _edit(a, test1_C=_with(a["test1_C"], (3, 3), np.nan)), r"test1_C has values outside"),

@@ -62,7 +62,7 @@ GALLERY = [
     ("fig05_hierarchical_model.png", "Fig. 5 Illustrating a hierarchical behaviour model ... three "
      "alternative templates for a single embedded atomic movement",
      "The whole M_k (N = 1) with keys as poses, and the templates of the atomic behaviour whose "
-     "templates differ most.", "key prototypes", ["04"]),
+     "templates differ most (with a single template each, the one with the most instances).", "key prototypes", ["04"]),
     ("fig06_synthesized_humanoid.png", "Fig. 6 Animation of synthesized behaviour",
      "An entirely synthetic marker routine from the structured model (N = 4) driving a humanoid "
      "([animation](figures/fig06_synthesized_humanoid.gif)).", None, ["05"]),

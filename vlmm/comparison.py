@@ -107,17 +107,22 @@ def _sizes(rows, folder):
     for r in structure.itertuples():
         _row(rows, "key prototypes (keys)", r.dataset, r.paper_key_prototypes, f"{r.key_prototypes} ({r.keys})",
              "same" if r.keys == r.paper_key_prototypes else "differs",
-             f"one pause falls on several prototypes; keys merge them (notebook 04); keys "
-             f"{_range(per_replicate, r.dataset, 'keys/paper')} (calibrated)")
+             ("one pause falls on several prototypes; keys merge them (notebook 04)" if r.key_prototypes != r.keys
+              else "each pause falls on one prototype here, so no key prototypes are merged") +
+             f"; keys {_range(per_replicate, r.dataset, 'keys/paper')} (calibrated), "
+             f"{_range(per_replicate, r.dataset, 'keys/paper', 'stress test')} (stress test)")
         _row(rows, "atomic behaviours", r.dataset, r.paper_atomic_behaviours, r.atomic_behaviours,
              "same" if r.atomic_behaviours == r.paper_atomic_behaviours else "differs",
              "follows from the keys")
     for r in structured_states.itertuples():
         key = f"structured_N{r.N}_n_states"
         why = (f"as above; |Q| {_range(per_replicate, r.dataset, key)} (calibrated), "
-               f"{_range(per_replicate, r.dataset, key, 'stress test')} (stress test). Not used to calibrate: "
-               f"M_k's counts follow the number of keys, which is above the paper's 5 in most replicates "
-               f"(keys {_range(per_replicate, r.dataset, 'keys/paper')}), more than the performer's variability")
+               f"{_range(per_replicate, r.dataset, key, 'stress test')} (stress test). Not used to calibrate "
+               f"(the first release's rule did): above the paper's in both conditions (medians "
+               f"{_median(per_replicate, r.dataset, key):.1f} calibrated, "
+               f"{_median(per_replicate, r.dataset, key, 'stress test'):.1f} stress test), with keys "
+               f"{_range(per_replicate, r.dataset, 'keys/paper')} (calibrated) against the paper's "
+               f"{paper.KEY_PROTOTYPES[r.dataset]}")
         _row(rows, f"structured M_k states, N = {r.N}", r.dataset, r.paper_n_states,
              f"{r.n_states} / {r.n_contexts} / {r.n_leaves}",
              "same" if r.paper_n_states == r.n_states else "differs", why)
@@ -185,7 +190,9 @@ def _claims(rows, folder):
                     f"{med(f'fig9_jumps_N{N}'):.0f} direct key jumps per {SYNTHESIS_SAMPLES} routines")
         quantity = r.claim.replace("_", " ") + ("" if r.variant == "paper" else f" ({r.variant})")
         if r.scope != "paper":
-            quantity += " (beyond the paper: Figure 9 is shown for the silhouettes only)"
+            quantity += " (beyond the paper)"
+            why += (". Beyond the paper: its Figure 9 is under 'Data set 1' (the silhouettes); for the markers it "
+                    "shows Figure 6 only")
         other = stress.get((r.claim, r.dataset, r.variant))
         stress_test = "" if other is None else f"{other.verdict}: {_ours(other)}"
         _row(rows, quantity, r.dataset, PAPER_SAYS[rule], _ours(r), r.verdict, why, stress_test)

@@ -29,7 +29,10 @@ class Setting:
 SETTINGS = {
     # The Savitzky-Golay window is the smallest odd window (about 0.25 s) for
     # which fewer than 3% of training tokens are immediate returns a→b→a
-    # (notebook 02); the horizon is the paper's 70 frames at 25 fps and 150 (3 s) at 50 fps.
+    # (notebook 02), chosen on the first release's data (variability 1) and kept for the calibrated data:
+    # choosing it again there would change the prototypes that the calibration (vlmm.calibration) reads its
+    # state counts from, a loop (on the calibrated silhouettes the rule would pick 5 frames; notebook 02
+    # prints it). The horizon is the paper's 70 frames at 25 fps and 150 (3 s) at 50 fps.
     "silhouette": Setting("silhouette", lam=paper.DATA["silhouette"]["lam"],
                           n_prototypes=paper.DATA["silhouette"]["n_prototypes"], window=7,
                           horizon=70, seed=71, prototype_N=(5, 20), structured_N=(4, 6, 8)),
