@@ -282,8 +282,13 @@ define build_book
 	$(BIN)/sphinx-build -q -W --keep-going -b html -c book $(2) -d $(1)/doctrees $(1)/src $(1)/html
 endef
 
+# `make book EDITION=student` is `make book-student`.
 book: $(STAMP)
+ifeq ($(EDITION),student)
+	$(call build_book,$(STUDENT_BOOK),-t student,notebooks/solutions)
+else
 	$(call build_book,$(BOOK),,)
+endif
 
 book-student: $(STAMP)
 	$(call build_book,$(STUDENT_BOOK),-t student,notebooks/solutions)

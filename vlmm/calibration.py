@@ -57,6 +57,7 @@ import numpy as np
 
 from . import experiments, paper
 from .behaviour import PrototypeVLMM
+from .claims import replicate_seeds
 from .data import datasets
 
 #: Performer variability levels of the sweep (0: identical repetitions; 1: the first release's default).
@@ -86,7 +87,6 @@ def counts(name, r, variability):
     list of dict
         ``dataset, variability, replicate, base, N, definition, count``.
     """
-    from .claims import replicate_seeds
     data_seed, proto_seed, _, _ = replicate_seeds(name, r)
     ds = datasets.synthesise(name, data_seed, variability)
     protos = experiments.prototypes_for(ds, seed=proto_seed, n_init=1, cache=False)

@@ -86,9 +86,10 @@ def calibrated_variability(name, folder=None):
     return float(used[0]["level_used"])
 
 
+# None until figures/calibration_levels.csv exists (``_headline`` then reads it, or says to run the calibration).
+_CALIBRATED = (paths.COMMITTED_FIGURES / "calibration_levels.csv").exists()
 for _name in PARAMS:
-    PARAMS[_name]["variability"] = calibrated_variability(_name) if (paths.COMMITTED_FIGURES / "calibration_levels.csv").exists() \
-        else None
+    PARAMS[_name]["variability"] = calibrated_variability(_name) if _CALIBRATED else None
 SOURCES = {
     "silhouette": ["routine.py", "silhouette.py", "tracking.py"],
     "markers": ["routine.py", "markers.py", "motion.py"],
@@ -182,9 +183,10 @@ def _source_hash(name):
 
 
 def _headline(name):
-    """The headline variability of ``name``, or a clear error when the calibration has not been run."""
+    """The headline variability of ``name`` (read into PARAMS now if it was not at import), or a clear error
+    when the calibration has not been run."""
     if PARAMS[name]["variability"] is None:
-        return calibrated_variability(name)
+        PARAMS[name]["variability"] = calibrated_variability(name)
     return PARAMS[name]["variability"]
 
 
