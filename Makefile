@@ -32,10 +32,10 @@ ifeq ($(shell uname -m),x86_64)
 export NPY_DISABLE_CPU_FEATURES ?= X86_V4 AVX512_ICL AVX512_SPR
 endif
 
-LIB := $(wildcard vlmm/*.py vlmm/*/*.py)
+LIB := $(wildcard vlmm/*.py vlmm/*/*.py vlmm/*/*/*.py)
 # The course's checkers (vlmm/course) feed the chapters, not the replicate study.
 STUDY_LIB := $(filter-out vlmm/course/%,$(LIB))
-SYNTH := $(wildcard vlmm/data/*.py)
+SYNTH := $(wildcard vlmm/study/data/*.py) vlmm/motion.py
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]-*.ipynb))
 SOLUTIONS := $(sort $(wildcard notebooks/solutions/*.ipynb))
 # The data files `datasets.load` reads: the synthetic sets (`make data` writes
@@ -65,17 +65,17 @@ $(STAMP): requirements.txt pyproject.toml
 
 # ---- data -------------------------------------------------------------------
 # The manifest records a hash of the generators' source: when a generator
-# file is newer, `python -m vlmm.data` regenerates only the sets whose source
+# file is newer, `python -m vlmm.study.data` regenerates only the sets whose source
 # really changed (touching a file regenerates nothing). `make data` always
 # regenerates both.
 data: | $(STAMP)
-	$(BIN)/python -m vlmm.data --regenerate silhouette markers gait acting
+	$(BIN)/python -m vlmm.study.data --regenerate silhouette markers gait acting
 	touch $(DATA) $(REAL)
 $(DATA): $(SYNTH) $(CALIBRATED) | $(STAMP)
-	$(BIN)/python -m vlmm.data silhouette markers
+	$(BIN)/python -m vlmm.study.data silhouette markers
 	touch $@
 $(REAL): | $(STAMP)
-	$(BIN)/python -m vlmm.data gait acting
+	$(BIN)/python -m vlmm.study.data gait acting
 	touch $@
 
 # ---- figures: one rule per notebook, its figures as a grouped target ----------
@@ -112,18 +112,18 @@ FIG05 := figures/fig09_synthesis_strips.png figures/fig09_order.csv \
 $(eval $(call notebook_rule,notebooks/05-structured-synthesis.ipynb,$(FIG05),))
 
 
-# The calibration sweep (vlmm/calibration.py): how variable the synthetic performer must be for our
+# The calibration sweep (vlmm/study/calibration.py): how variable the synthetic performer must be for our
 # prototype VLMMs to have the paper's state counts. Its own target, run by hand (about 2 minutes): its
 # committed CSVs are read by `make data` (the headline data's variability), the study and notebook 07,
 # and `make test` fails when they are stale (tests/test_calibration.py).
 calibration: | $(STAMP)
-	$(BIN)/python -m vlmm.calibration
+	$(BIN)/python -m vlmm.study.calibration
 
-# The replicate study in both conditions (vlmm/claims.py), a script rather than a notebook: it runs its
+# The replicate study in both conditions (vlmm/study/claims.py), a script rather than a notebook: it runs its
 # replicates in parallel processes.
 CLAIMS := figures/claims.csv figures/replicates.csv figures/monte_carlo.csv
 $(CLAIMS) &: $(DATA) $(STUDY_LIB) $(CALIBRATED) | $(STAMP)
-	$(BIN)/python -m vlmm.claims
+	$(BIN)/python -m vlmm.study.claims
 	touch $(CLAIMS)
 
 # Notebook 06 reads the replicates (the N_k chosen in each).
@@ -168,8 +168,8 @@ FIGURES := $(CLAIMS) $(FIG06) $(FIG05) $(FIG08) $(FIG09) $(FIG10) $(FIG03) $(FIG
 	$(FIG01) $(FIG00) $(FIG07)
 # The README's generated blocks (tools/readme.py) are made from the table and the benchmark files, so
 # `make figures` leaves them in sync with what it wrote, and `make test` after it passes.
-READMES := README.md notebooks/README.md book/report.md book/benchmarks.md
-$(READMES) &: $(FIG07) $(wildcard bench/*.md) tools/readme.py | $(STAMP)
+READMES := README.md notebooks/README.md book/report.md book/benchmarks.md book/library.md
+$(READMES) &: $(FIG07) $(wildcard bench/*.md) $(LIB) tools/readme.py tools/imports.py | $(STAMP)
 	$(BIN)/python tools/readme.py
 	touch $(READMES)
 figures: $(FIGURES) $(SOLUTION_STAMPS) $(READMES)
@@ -214,6 +214,15 @@ fragility: $(STAMP) $(REAL)
 # One job at a time: the benchmarks time things, and two at once would share the cores.
 bench: $(STAMP)
 	$(MAKE) -j1 --no-print-directory bench-serial
+
+# Line coverage per module (tools/coverage_check.py: every module of vlmm/ at least 85%), one process: the
+# unit tests and doctests under coverage.py, about 3 minutes.
+.PHONY: coverage
+coverage: $(STAMP) $(REAL)
+	mkdir -p .tmp
+	$(BIN)/python -m coverage run --rcfile=.coveragerc -m pytest -p no:xdist -q tests vlmm --doctest-modules
+	$(BIN)/python -m coverage json --rcfile=.coveragerc -q -o .tmp/coverage.json
+	$(BIN)/python tools/coverage_check.py .tmp/coverage.json
 
 .PHONY: bench-serial
 bench-serial:

@@ -17,7 +17,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from vlmm import PrototypeVLMM, StructuredModel, _io, datasets, experiments, paper, predictor_error  # noqa: E402
+from vlmm import PrototypeVLMM, StructuredModel, _io, predictor_error
+from vlmm.study import datasets, experiments, paper  # noqa: E402
 
 
 def timed(fn, repeat):
@@ -40,7 +41,7 @@ def main():
     rows.append(("generate all synthetic data (`make data`)", t, 20))
     data = {n: datasets.load(n) for n in datasets.NAMES}
     for name, ds in data.items():
-        s = experiments.SETTINGS[name]
+        s = paper.SETTINGS[name]
         # Computed, not read from the prototype cache (.cache/prototypes), which would time a file read.
         t, protos = timed(lambda: experiments.prototypes_for(ds, cache=False), args.repeat)
         rows.append((f"{name}: {s.n_prototypes} prototypes (scikit-learn k-means, 5 restarts)", t, None))

@@ -2,7 +2,7 @@
 
 Each notebook is executed on its own (one after another, into a scratch copy,
 its figures into a scratch folder), as a student rerunning a chapter would:
-the classroom target is 30 s; then ``python -m vlmm.claims`` alone (into the
+the classroom target is 30 s; then ``python -m vlmm.study.claims`` alone (into the
 scratch folder). (Its prototypes may come from the cache of
 ``experiments.prototypes_for``, as they would for the student.) Then, in this tree, ``touch`` the library so
 ``make figures`` redoes everything (target 180 s, the verdicts issue's budget), ``make figures`` again
@@ -62,10 +62,10 @@ def main():
                        "--output-dir", tmp, str(nb)], env=env)
             rows.append((nb.relative_to(ROOT).as_posix(), t))
             print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
-        t_claims = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.claims"], env=env)
-        print(f"python -m vlmm.claims: {t_claims:.1f} s", flush=True)
-        t_calibration = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.calibration"], env=env)
-        print(f"python -m vlmm.calibration: {t_calibration:.1f} s", flush=True)
+        t_claims = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.study.claims"], env=env)
+        print(f"python -m vlmm.study.claims: {t_claims:.1f} s", flush=True)
+        t_calibration = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.study.calibration"], env=env)
+        print(f"python -m vlmm.study.calibration: {t_calibration:.1f} s", flush=True)
     # The notebook table first, and into the READMEs, so that the `make test` below checks them in sync.
     today = datetime.date.today().isoformat()
     table = ["| notebook | run time alone (s) | under 30 s |", "|---|---|---|"]
@@ -93,7 +93,7 @@ def main():
              "| command | what it does | time | target |", "|---|---|---|---|",
              f"| `touch vlmm/**/*.py && make figures` | regenerate every notebook, the replicate study and "
              f"every figure ({os.cpu_count()} jobs at a time) | {t_full:.0f} s | {FIGURES_BUDGET} s |",
-             f"| `python -m vlmm.claims` | the replicate study in both conditions and the Monte Carlo "
+             f"| `python -m vlmm.study.claims` | the replicate study in both conditions and the Monte Carlo "
              f"check alone ({os.cpu_count()} processes; part of `make figures`) | {t_claims:.0f} s | – |",
              f"| `make calibration` | the calibration sweep ({os.cpu_count()} processes; its own target, not "
              f"part of `make figures`, which reads its committed CSVs) | {t_calibration:.0f} s | – |",

@@ -1,6 +1,6 @@
 """How long a student waits for each slider of the course (`make bench`).
 
-The sliders of notebooks 00 and 02 (``vlmm.plotting.explore``) call one
+The sliders of notebooks 00 and 02 (``vlmm.study.plotting.explore``) call one
 function per move and show its figure. For each slider this times that call
 for every value the slider is moved to, from the notebook's default setting
 (the other sliders stay at theirs), figure rendered to PNG as Jupyter's
@@ -26,8 +26,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-from vlmm import _io, datasets, experiments  # noqa: E402
-from vlmm.plotting import explore  # noqa: E402
+from vlmm import _io
+from vlmm.study import datasets  # noqa: E402
+from vlmm.study.plotting import explore  # noqa: E402
+from vlmm.study import paper
 
 BUDGET = 1.0  # seconds per change
 
@@ -55,7 +57,7 @@ def main():
     args = parser.parse_args()
     plt.show = render_inline  # explore's functions end with plt.show(), as in a notebook
     sil = datasets.load("silhouette")
-    s = experiments.SETTINGS["silhouette"]
+    s = paper.SETTINGS["silhouette"]
     primer = dict(epsilon=0.02, max_memory=3, slip=0.05)
     explore_sil = lambda **kw: explore.prototypes(sil, **kw)  # noqa: E731
     sliders = [  # (notebook, slider, function, [(value, its call's arguments)])

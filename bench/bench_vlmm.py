@@ -35,7 +35,7 @@ from scipy.stats import spearmanr
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from vlmm import _io  # noqa: E402
-from vlmm.data.sources import ContextTreeSource  # noqa: E402
+from vlmm.study.data.sources import ContextTreeSource  # noqa: E402
 from vlmm.selection import EPSILONS  # noqa: E402
 
 SMOOTHINGS = ("witten-bell", "kneser-ney")
@@ -44,6 +44,18 @@ TEXT = HERE / "data" / "gnu-licenses.txt"
 
 
 def rss_mb():
+    """Peak resident set of this process since it started (MB).
+
+    Linux's ``VmHWM`` belongs to the address space, which ``exec`` replaces; ``ru_maxrss`` would also count
+    the parent's pages this process shared between its fork and its exec (a driver that has loaded numpy
+    makes every worker look at least as big as itself).
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
@@ -56,7 +68,8 @@ def worker(spec_path):
     K, N = spec["n_symbols"], spec["max_memory"]
     smoothing = spec.get("smoothing", SMOOTHINGS[0])
     if spec["library"] == "vlmm":
-        import pandas  # noqa: F401  (selection_ is a DataFrame: import it before the clock, once per process)
+        if not isinstance(spec["epsilon"], float):
+            import pandas  # noqa: F401  (selection_ is a DataFrame: import it before the clock, once per process)
 
         from vlmm import VLMM
         make = lambda: VLMM(max_memory=N, epsilon=spec["epsilon"], smoothing=smoothing)  # noqa: E731
@@ -75,7 +88,7 @@ def worker(spec_path):
     peak = rss_mb()
     out = dict(seconds=seconds, peak_mb=peak, increment_mb=peak - before)
     if spec["library"] == "vlmm":
-        out["n_states"] = model.n_states
+        out["n_states"] = model.n_states_
         if spec["score"]:
             out["log_loss"] = model.log_loss(test)
             for other in spec.get("also", ()):  # the same tree, another predictive distribution
@@ -100,6 +113,25 @@ def worker(spec_path):
 
 
 # ----------------------------------------------------------- driver side
+IMPORTS = ("pass", "import numpy", "from vlmm import VLMM", "import vlmm.study.data.datasets")
+IMPORT_RUNS = 7
+
+
+def import_cost(code, runs=IMPORT_RUNS):
+    """Median wall time (s) and peak resident set (MB) of ``python -c code`` in a fresh process."""
+    times, peaks = [], []
+    probe = (f"{code}\nfrom pathlib import Path\n"
+             "print(next(int(l.split()[1]) for l in Path('/proc/self/status').read_text().splitlines() "
+             "if l.startswith('VmHWM:')) / 1024)")
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True,
+                             cwd=HERE.parent)
+        times.append(time.perf_counter() - t0)
+        peaks.append(float(out.stdout.strip().splitlines()[-1]))
+    return float(np.median(times)), float(np.median(peaks))
+
+
 def run(library, data, n_symbols, max_memory, epsilon=None, repeat=1, score=False,
         smoothing=SMOOTHINGS[0], also=()):
     """Fit in fresh subprocesses; median time, max peak memory, log-loss once.
@@ -262,6 +294,20 @@ def main():
         mine, theirs = speed[case]
         ratio = mine[key] / theirs[key]
         lines.append(f"| {label} | {ratio:.3f} | {limit:g} | {'yes' if ratio <= limit else '**no**'} |")
+
+    # ---- the import ----------------------------------------------------------
+    lines += ["", "## The import", "",
+              f"Wall time and peak resident set of a fresh `python -c ...`, the median of {IMPORT_RUNS} runs "
+              "(the interpreter's own start included; its cost alone is the first row).", "",
+              "| command | seconds | peak RSS (MB) |", "|---|---|---|"]
+    imports = {code: import_cost(code) for code in IMPORTS}
+    for code, (seconds, mb) in imports.items():
+        lines.append(f"| `python -c \"{code}\"` | {seconds:.2f} | {mb:.0f} |")
+    seconds, mb = imports["from vlmm import VLMM"]
+    lines += ["", "| budget | measured | at most | met |", "|---|---|---|---|",
+              f"| `from vlmm import VLMM`: seconds | {seconds:.2f} | 0.6 | {'yes' if seconds <= 0.6 else '**no**'} |",
+              f"| `from vlmm import VLMM`: peak RSS (MB) | {mb:.0f} | 90 | {'yes' if mb <= 90 else '**no**'} |"]
+    print("\n".join(lines[-8:]), flush=True)
 
     # ---- log-loss against the source --------------------------------------
     path = tmp / "entropy.npz"

@@ -74,3 +74,47 @@ def witten_bell(history, pst_set, nxt, n_symbols, a):
         v, u = sum(nxt[w].values()), len(nxt[w])
         p = (nxt[w][a] + u * p) / (v + u)
     return p
+
+
+def dtw(a, b, table=None):
+    """DTW cost of aligning two whole sequences, cell by cell from the recursion's definition.
+
+    ``a, b`` are sequences of vectors (Euclidean local cost) or, with
+    ``table``, of indices into it.
+    """
+    import numpy as np
+    if table is None:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
+    else:
+        cost = np.asarray(table)[np.asarray(a)[:, None], np.asarray(b)[None, :]]
+    n, m = cost.shape
+    D = np.full((n + 1, m + 1), np.inf)
+    D[0, 0] = 0.0
+    for i in range(1, n + 1):
+        for j in range(1, m + 1):
+            D[i, j] = cost[i - 1, j - 1] + min(D[i - 1, j - 1], D[i - 1, j], D[i, j - 1])
+    return float(D[n, m])
+
+
+def fold_sequences(seqs, cv):
+    """The training and held-out pieces of each fold of :func:`vlmm.selection.fold_ranges`, as separate sequences.
+
+    The folds a fit from scratch sees; the tests compare cross-validation by
+    pruning (which never cuts the sequences) with fits on these pieces.
+    """
+    import numpy as np
+
+    from vlmm.selection import fold_ranges
+    seqs = [np.asarray(s) for s in seqs]
+    lengths = [s.size for s in seqs]
+    first = np.concatenate([[0], np.cumsum(np.asarray(lengths) + 1)[:-1]]) + 1
+    out = []
+    for s, e in fold_ranges(lengths, cv):
+        train, test = [], []
+        for seq, b in zip(seqs, first):
+            lo, hi = np.clip([s - b, e - b], 0, seq.size)
+            test += [seq[lo:hi]] if hi > lo else []
+            train += [piece for piece in (seq[:lo], seq[hi:]) if piece.size]
+        out.append((train, test))
+    return out

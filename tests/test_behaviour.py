@@ -5,7 +5,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.interpolate import CubicHermiteSpline
 
-from vlmm import VLMM, Prototypes, PrototypeVLMM, augment, collapse_repeats, datasets, experiments, predictor_error
+from vlmm import VLMM, Prototypes, PrototypeVLMM, augment, collapse_repeats, predictor_error
+from vlmm.study import datasets, experiments, paper
 from vlmm.configuration import derivative, online_derivative, split
 from vlmm.interpolation import MAX_INTERVAL, MIN_INTERVAL, hermite, intervals
 from vlmm.prediction import Continuations, chain_errors, online_tokens, predicted_frames
@@ -66,22 +67,22 @@ def test_online_derivative_uses_only_the_past(rng):
 # ------------------------------------------------------------- prototypes
 def test_assignment_matches_brute_force(rng):
     X = np.vstack([rng.normal(loc=c, scale=0.3, size=(40, 6)) for c in rng.normal(size=(5, 6)) * 3])
-    p = Prototypes(5, lam=1.0, rng=rng).fit(X)
+    p = Prototypes(5, lam=1.0, rng=rng).fit_features(X)
     Y = rng.normal(size=(200, 6)) * 3
-    brute = np.argmin(((Y[:, None, :] - p.vectors[None]) ** 2).sum(axis=2), axis=1)
+    brute = np.argmin(((Y[:, None, :] - p.vectors_[None]) ** 2).sum(axis=2), axis=1)
     np.testing.assert_array_equal(p.assign(Y), brute)
     # k-means: every prototype is the mean of the frames assigned to it, none is empty.
     idx = p.assign(X)
     assert np.bincount(idx, minlength=5).min() > 0
     for j in range(5):
-        np.testing.assert_allclose(p.vectors[j], X[idx == j].mean(axis=0), atol=1e-9)
+        np.testing.assert_allclose(p.vectors_[j], X[idx == j].mean(axis=0), atol=1e-9)
 
 
 def test_prototypes_are_reproducible_and_never_empty():
     X = np.repeat(np.eye(3), [50, 2, 1], axis=0)  # only 3 distinct points for 3 prototypes
-    a = Prototypes(3, lam=1.0, rng=np.random.default_rng(0)).fit(X)
-    b = Prototypes(3, lam=1.0, rng=np.random.default_rng(0)).fit(X)
-    np.testing.assert_array_equal(a.vectors, b.vectors)
+    a = Prototypes(3, lam=1.0, rng=np.random.default_rng(0)).fit_features(X)
+    b = Prototypes(3, lam=1.0, rng=np.random.default_rng(0)).fit_features(X)
+    np.testing.assert_array_equal(a.vectors_, b.vectors_)
     assert np.bincount(a.assign(X), minlength=3).min() > 0
 
 
@@ -96,11 +97,11 @@ def test_prototypes_do_not_depend_on_the_thread_count():
     import sklearn.cluster  # noqa: F401  (loads the OpenMP runtime, so that the limits below reach it)
     from threadpoolctl import threadpool_limits
     ds = datasets.load("silhouette")
-    s = experiments.SETTINGS["silhouette"]
+    s = paper.SETTINGS["silhouette"]
     fits = []
     for threads in (1, 2):
         with threadpool_limits(limits=threads):
-            fits.append(experiments.prototypes_for(ds, cache=False).vectors)
+            fits.append(experiments.prototypes_for(ds, cache=False).vectors_)
     np.testing.assert_array_equal(fits[0], fits[1])
     assert fits[0].shape == (s.n_prototypes, 2 * ds.dim)
 
@@ -126,7 +127,7 @@ def test_assign_is_the_nearest_prototype(k, n, seed):
     rng = np.random.default_rng(seed)
     protos = Prototypes.from_vectors(rng.normal(size=(k, 6)), lam=1.0)
     F = rng.normal(size=(n, 6))
-    d = ((F[:, None, :] - protos.vectors[None]) ** 2).sum(axis=2)
+    d = ((F[:, None, :] - protos.vectors_[None]) ** 2).sum(axis=2)
     got = protos.assign(F)
     # The nearest, up to exact ties.
     np.testing.assert_allclose(d[np.arange(n), got], d.min(axis=1), rtol=1e-12, atol=1e-15)
@@ -163,9 +164,9 @@ def test_choices_among_equal_values_do_not_hang_on_rounding(rng):
 
 
 def test_prototypes_to_dict_round_trip(rng):
-    p = Prototypes(4, lam=3.0, window=5, rng=rng).fit(rng.normal(size=(60, 6)))
+    p = Prototypes(4, lam=3.0, window=5, rng=rng).fit_features(rng.normal(size=(60, 6)))
     q = Prototypes.from_dict(p.to_dict())
-    np.testing.assert_array_equal(q.vectors, p.vectors)
+    np.testing.assert_array_equal(q.vectors_, p.vectors_)
     assert (q.lam, q.window) == (3.0, 5)
     with pytest.raises(ValueError, match="vlmm-prototypes"):
         Prototypes.from_dict({"format": "other"})
@@ -240,6 +241,7 @@ def test_compiled_hermite_equals_scipy(rng):
 _KERNEL_CASE = """
 import numpy as np
 from vlmm.prediction import Continuations, chain_errors
+from vlmm.study import paper
 
 
 def errors():
@@ -270,7 +272,7 @@ def test_compiled_errors_do_not_depend_on_the_compile_target(tmp_path):
 # ------------------------------------------------------------- equation 9
 def _single_prototype_model(point, lam=10.0):
     protos = Prototypes.from_vectors(np.hstack([point[None], np.zeros((1, point.size))]), lam=lam)
-    return PrototypeVLMM(prototypes=protos, vlmm=VLMM(max_memory=2, epsilon=0.0).fit([0, 0, 0]))
+    return PrototypeVLMM.from_parts(protos, VLMM(max_memory=2, epsilon=0.0).fit([0, 0, 0]))
 
 
 def test_predictor_error_is_zero_on_a_constant_sequence():
@@ -302,24 +304,29 @@ def test_predictor_error_on_a_known_shift():
 def test_built_from_parts_is_the_low_level_pipeline(rng):
     # augment -> Prototypes -> collapse_repeats -> VLMM by hand, then wrapped: ready without fit.
     C = np.cumsum(rng.normal(scale=0.01, size=(120, 4)), axis=0) + 0.5
-    protos = Prototypes(n_prototypes=6, lam=10, rng=rng).fit([augment(C, lam=10)])
+    protos = Prototypes(n_prototypes=6, lam=10, rng=rng).fit_features([augment(C, lam=10)])
     tokens, _ = collapse_repeats(protos.assign(protos.augment(C)))
     token_model = VLMM(max_memory=3, epsilon=1e-4).fit(tokens, n_symbols=6)
-    model = PrototypeVLMM(prototypes=protos, vlmm=token_model)
+    model = PrototypeVLMM.from_parts(protos, token_model)
     assert model.vlmm_ is token_model and (model.max_memory, model.epsilon) == (3, 1e-4)
+    assert (model.max_memory_, model.epsilon_) == (3, 1e-4) and model.prototypes is protos
     err = predictor_error(model, C, horizon=10, n_samples=4, rng=rng)
     assert np.isfinite(err.mean).all()
     # The same as fitting the model on the data with these prototypes.
     fitted = PrototypeVLMM(prototypes=protos, max_memory=3, epsilon=1e-4).fit(C)
     assert fitted.vlmm_.to_dict() == token_model.to_dict()
-    with pytest.raises(ValueError, match="needs no fit"):
-        model.fit(C)
-    with pytest.raises(ValueError, match="prototypes"):
-        PrototypeVLMM(vlmm=token_model)
+    # fit refits M_p with the same settings and prototypes: here the same data, so the same model.
+    assert model.fit(C).vlmm_.to_dict() == token_model.to_dict()
+    with pytest.raises(TypeError, match="vlmm must be a vlmm.VLMM"):
+        PrototypeVLMM.from_parts(protos, "M_p")
+    with pytest.raises(ValueError, match="not fitted"):
+        PrototypeVLMM.from_parts(protos, VLMM(3))
+    with pytest.raises(ValueError, match="symbols"):
+        PrototypeVLMM.from_parts(protos, VLMM(1, 0.0).fit([0, 7]))
     with pytest.raises(ValueError, match="lam=3"):
-        PrototypeVLMM(prototypes=protos, lam=3)
+        PrototypeVLMM(prototypes=protos, lam=3).fit(C)
     with pytest.raises(ValueError, match="λ"):
-        PrototypeVLMM(prototypes=Prototypes(6, rng=rng).fit([augment(C, lam=10)]))
+        PrototypeVLMM(prototypes=Prototypes(6, rng=rng).fit_features([augment(C, lam=10)])).fit(C)
 
 
 @pytest.fixture(scope="module")
@@ -374,7 +381,7 @@ def test_pipeline_refuses_bad_input(rng):
         augment(C, 0)
     with pytest.raises(ValueError, match="odd"):
         derivative(C, window=6)
-    protos = Prototypes(3, lam=10.0, rng=rng).fit(augment(C, 10))
+    protos = Prototypes(3, lam=10.0, rng=rng).fit_features(augment(C, 10))
     with pytest.raises(ValueError, match="shape"):
         protos.assign(np.zeros((5, 3)))
     with pytest.raises(ValueError, match="NaN"):
@@ -384,4 +391,4 @@ def test_pipeline_refuses_bad_input(rng):
     with pytest.raises(ValueError, match="frames"):
         Prototypes(50, lam=1.0).fit(C)
     with pytest.raises(ValueError, match="n_prototypes and lam"):
-        PrototypeVLMM(max_memory=3)
+        PrototypeVLMM(max_memory=3).fit(C)

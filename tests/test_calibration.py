@@ -1,4 +1,4 @@
-"""The calibration of the synthetic performer (vlmm/calibration.py): its rule pinned, its reading, its staleness."""
+"""The calibration of the synthetic performer (vlmm/study/calibration.py): its rule pinned, its reading, its staleness."""
 import hashlib
 import inspect
 
@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from vlmm import calibration, paper
-from vlmm.paths import FIGURES
+from vlmm.study import calibration, paper
+from vlmm.study.paths import FIGURES
 
 #: The digest of the calibration rule (its constants and the functions that read the sweep). Changing the rule
 #: is a deliberate commit that updates this digest; it was pinned before the sweep was first run.

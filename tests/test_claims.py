@@ -4,9 +4,9 @@ import pandas as pd
 import precision
 import pytest
 
-from vlmm import claims
-from vlmm.data import datasets
-from vlmm.paths import COMMITTED_FIGURES
+from vlmm.study import claims
+from vlmm.study.data import datasets
+from vlmm.study.paths import COMMITTED_FIGURES
 
 
 @pytest.mark.parametrize("rule,value,ratio,holds", [

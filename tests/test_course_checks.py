@@ -169,5 +169,5 @@ def test_the_hidden_cases_are_the_same_every_run():
 def test_the_library_does_not_import_the_course():
     import subprocess
     import sys
-    code = "import sys, vlmm, vlmm.structured, vlmm.plotting; print('vlmm.course' in sys.modules)"
+    code = "import sys, vlmm, vlmm.structured, vlmm.study.plotting; print('vlmm.course' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout == "False\n"

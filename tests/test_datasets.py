@@ -5,10 +5,12 @@ import shutil
 import numpy as np
 import pytest
 
-from vlmm import _io, datasets
-from vlmm.data import tracking
-from vlmm.paths import DATA
-from vlmm.data import markers as mk
+from vlmm import _io
+from vlmm import motion as capture
+from vlmm.study import datasets
+from vlmm.study.data import tracking
+from vlmm.study.paths import DATA
+from vlmm.study.data import markers as mk
 
 
 @pytest.fixture(scope="module")
@@ -145,14 +147,14 @@ def test_fill_gaps():
     holed[10:16, 0] = np.nan
     holed[:3, 1] = np.nan
     holed[-4:, 1] = np.nan
-    filled = mk.fill_gaps(holed)
+    filled = capture.fill_gaps(holed)
     assert np.isfinite(filled).all()
     np.testing.assert_allclose(filled[10:16, 0], X[10:16, 0], atol=2e-3)
     np.testing.assert_array_equal(filled[:3, 1], np.repeat(X[3:4, 1], 3, axis=0))
     np.testing.assert_array_equal(filled[-4:, 1], np.repeat(X[-5:-4, 1], 4, axis=0))
     holed[:-1, 0] = np.nan
     with pytest.raises(ValueError, match="fewer than two frames"):
-        mk.fill_gaps(holed)
+        capture.fill_gaps(holed)
 
 
 def test_object_centred_removes_position_and_facing():
@@ -163,5 +165,5 @@ def test_object_centred_removes_position_and_facing():
     R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     moved = X @ R.T + np.array([3.0, -2.0, 0.0])
     np.testing.assert_allclose(mk.object_centred(moved), mk.object_centred(X), atol=1e-9)
-    C = mk.to_configuration(mk.object_centred(X))
-    np.testing.assert_allclose(mk.from_configuration(C), mk.object_centred(X), atol=1e-12)
+    C = capture.to_configuration(mk.object_centred(X))
+    np.testing.assert_allclose(capture.from_configuration(C), mk.object_centred(X), atol=1e-12)

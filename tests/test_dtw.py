@@ -4,14 +4,15 @@ import itertools
 import numpy as np
 import pytest
 
-from vlmm.dtw import closest_pair_cost, dtw
+import reference as ref
+from vlmm.dtw import closest_pair_cost
 
 
 def test_closest_pair_cost_is_the_smallest_cost_over_pairs(rng):
     points = rng.random((6, 2))
     table = np.linalg.norm(points[:, None] - points[None], axis=2)
     seqs = [rng.integers(6, size=rng.integers(1, 9)) for _ in range(5)]
-    want = min(dtw(a, b, table) / (len(a) + len(b)) for a, b in itertools.combinations(seqs, 2))
+    want = min(ref.dtw(a, b, table) / (len(a) + len(b)) for a, b in itertools.combinations(seqs, 2))
     assert closest_pair_cost(seqs, table) == pytest.approx(want, rel=1e-12)
 
 

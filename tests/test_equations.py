@@ -16,7 +16,7 @@ import nbformat
 import pytest
 
 import vlmm
-from vlmm.paths import ROOT
+from vlmm.study.paths import ROOT
 
 NOTEBOOKS = ROOT / "notebooks"
 CORE = sorted(NOTEBOOKS.glob("0[0-6]-*.ipynb"))
@@ -86,7 +86,7 @@ def test_maths_delimiters_are_balanced():
 
 def test_the_collisions_stay_resolved():
     """ε is only the threshold and τ only the transition function: the empty memory is ∅, the temperature κ."""
-    from vlmm.plotting import memory_label
+    from vlmm.study.plotting import memory_label
     assert memory_label(()) == "∅" and memory_label((0, 1), "AB") == "A B"
     for chapter in CHAPTERS:
         text = markdown(chapter)
@@ -166,4 +166,4 @@ def test_the_name_check_rejects_a_missing_name():
         resolve("VLMM.no_such_attribute_")
     with pytest.raises(AttributeError):
         resolve("vlmm.structured.no_such_function")
-    assert resolve("VLMM.start_probs") is vlmm.VLMM and resolve("vlmm.counting.delta_h")
+    assert resolve("VLMM.start_probs_") is vlmm.VLMM and resolve("vlmm.counting.delta_h")

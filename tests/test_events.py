@@ -6,7 +6,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from vlmm import NotFittedError, PrototypeVLMM, datasets, events, uncertainty
+from vlmm import NotFittedError, PrototypeVLMM, events
+from vlmm.study import datasets, uncertainty
 from vlmm.prediction import predicted_frames
 
 HEEL = [("HEE", "forward", "max"), ("HEE", "up", "min")]  # the patterns two heel markers can show
@@ -47,6 +48,26 @@ def test_peaks_hand_worked():
     y = x.copy()
     y[3] = np.nan
     np.testing.assert_array_equal(np.flatnonzero(events.peaks(y, 1)), [5, 7])
+
+
+def test_peaks_is_not_scipys_argrelmax_and_says_where():
+    """Why events.peaks is kept beside scipy.signal.argrelmax: they agree on strict interior maxima only.
+
+    argrelmax (strict ``>``) drops a plateau that peaks counts once (a predicted trajectory can rest on one
+    prototype for frames), and with ``mode="clip"`` it names maxima within the radius of an end, where
+    whether a frame is the largest within the radius is not known; peaks also refuses windows holding NaN.
+    """
+    from scipy.signal import argrelmax
+    rng = np.random.default_rng(0)
+    for radius in (1, 2, 4):
+        x = rng.normal(size=200)                           # no ties, no NaN: the same frames inside
+        inside = np.flatnonzero(events.peaks(x, radius))
+        theirs = argrelmax(x, order=radius)[0]
+        np.testing.assert_array_equal(inside, theirs[(theirs >= radius) & (theirs < x.size - radius)])
+    plateau = np.array([0, 1, 4, 4, 1, 0.0])
+    assert np.flatnonzero(events.peaks(plateau, 1)).tolist() == [2] and argrelmax(plateau)[0].size == 0
+    end = np.array([1, 3, 0, 0, 0, 0.0])                 # frame 1: the largest of what is seen, 1 frame in
+    assert not events.peaks(end, 2).any() and argrelmax(end, order=2, mode="clip")[0].tolist() == [1]
 
 
 @given(arrays(np.float64, (3, 2, 30), elements=st.floats(-1, 1)), st.integers(1, 6))
@@ -221,7 +242,7 @@ def test_next_strike_predictions_on_real_gait(gait, gait_detector):
     steps = events.step_times(train.extra["events"])
     frames, truth, predicted = events.next_strike_predictions({"m": model}, gait_detector, test.C,
                                                               test.extra["events"], steps, horizon=80, n_samples=4,
-                                                              seed=5)
+                                                              rng=5)
     labelled_ = events.labelled_strikes(test.extra["events"])
     assert frames[0] == model.predictable_frames(len(test))[0] and frames[-1] < labelled_["frame"].max()
     np.testing.assert_array_equal(truth, events.frames_to_next(labelled_, frames))
@@ -259,7 +280,7 @@ def test_strike_comparison_scores_the_common_frames():
     truth = np.array([10, 5, 2, 5, 5], float)
     predictions = {"model": truth + [1, -1, 9, 0, 2], "baseline": truth + [2, 2, 0, 1, 1],
                    "other": np.where(frames == 8, np.nan, truth)}
-    row = events.strike_comparison(predictions, truth, frames, "model", "baseline", fps=100, n_boot=200, rng=4)
+    row = uncertainty.strike_comparison(predictions, truth, frames, "model", "baseline", fps=100, n_boot=200, rng=4)
     assert list(row) == list(uncertainty.COMPARISON_COLUMNS)
     assert (row["dataset"], row["comparison"], row["model"], row["baseline"]) == ("gait", "foot_strike", "model",
                                                                                  "baseline")
@@ -271,7 +292,7 @@ def test_strike_comparison_scores_the_common_frames():
     assert (row["low"], row["high"]) == (want["low"], want["high"])
     assert np.isnan([row["mc_low"], row["mc_high"], row["n_runs"], row["same_share"]]).all() and not row["identical"]
     with pytest.raises(ValueError, match="not among the methods"):
-        events.strike_comparison(predictions, truth, frames, "model", "nobody", fps=100)
+        uncertainty.strike_comparison(predictions, truth, frames, "model", "nobody", fps=100)
 
 
 def test_choose_on_validation_is_the_manual_steps():
@@ -288,14 +309,14 @@ def test_choose_on_validation_is_the_manual_steps():
                 "vlmm": PrototypeVLMM(prototypes=P, max_memory=4)}
 
     got = events.choose_on_validation(candidates(), events.StrikeDetector(["LHEE", "RHEE"], candidates=HEEL), train,
-                                      horizon=80, n_samples=3, seed=7)
+                                      horizon=80, n_samples=3, rng=7)
     assert got.frames == range(1050, 1500)
     fit_events, val_events = events.events_in(ev, 0, 1050, 100), events.events_in(ev, 1050, 1500, 100)
     models = {k: m.fit(C[:1050]) for k, m in candidates().items()}
     detector = events.StrikeDetector(["LHEE", "RHEE"], candidates=HEEL).fit([C[:1050]], [fit_events])
     frames, truth, predicted = events.next_strike_predictions(models, detector, C[1050:], val_events,
                                                               events.step_times(fit_events), horizon=80,
-                                                              n_samples=3, seed=7)
+                                                              n_samples=3, rng=7)
     del predicted[events.FLOOR]
     pd.testing.assert_frame_equal(got.table, events.strike_errors(predicted, truth, frames, 100))
     mae = got.table.set_index("method").mae_ms

@@ -3,7 +3,7 @@ import nbformat
 import pytest
 
 from tools.execute import coalesce_streams
-from vlmm.paths import ROOT
+from vlmm.study.paths import ROOT
 
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "notebooks" / "solutions").glob("*.ipynb"))
 

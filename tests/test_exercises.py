@@ -16,7 +16,7 @@ import re
 import nbformat
 import pytest
 
-from vlmm.paths import ROOT
+from vlmm.study.paths import ROOT
 
 NOTEBOOKS = ROOT / "notebooks"
 CHAPTERS = sorted([*NOTEBOOKS.glob("0[0-6]-*.ipynb"), *NOTEBOOKS.glob("09-*.ipynb")])
@@ -155,7 +155,7 @@ def test_a_call_of_a_name_the_chapter_does_not_import_is_caught():
 
 
 def test_a_call_of_a_module_or_a_missing_function_is_caught():
-    from vlmm.plotting import explore
+    from vlmm.study.plotting import explore
     text = "(or `explore(n_prototypes=30)`, `explore.prototype(lam=1)`; `explore.prototypes(ds, lam=1)`)"
     assert bad_calls(text, {"explore": explore}) == ["`explore(n_prototypes=30)`: explore",
                                                      "`explore.prototype(lam=1)`: explore.prototype"]

@@ -1,12 +1,12 @@
-"""The course's explorations (vlmm.plotting.explore) and the prototype cache they share with the notebooks."""
+"""The course's explorations (vlmm.study.plotting.explore) and the prototype cache they share with the notebooks."""
 import os
 
 import matplotlib
 import matplotlib.pyplot as plt
 import pytest
 
-from vlmm import datasets, experiments, paths
-from vlmm.plotting import explore
+from vlmm.study import datasets, experiments, paths
+from vlmm.study.plotting import explore
 
 matplotlib.use("Agg")
 
@@ -63,10 +63,10 @@ def test_the_cache_keeps_the_most_recently_used(cache, monkeypatch):
     experiments.prototypes_for(ds, n_prototypes=11, n_init=1)
     os.utime(cache / only, (0, 0))  # the first is now the least recently used ...
     again = experiments.prototypes_for(ds, n_prototypes=10, n_init=1)  # ... until this hit
-    assert (cache / only).stat().st_mtime > 0 and (again.vectors == first.vectors).all()
+    assert (cache / only).stat().st_mtime > 0 and (again.vectors_ == first.vectors_).all()
     experiments.prototypes_for(ds, n_prototypes=12, n_init=1)
     kept = entries(cache)
     assert len(kept) == 2 and only in kept  # 11 prototypes, used longest ago, is gone
     # A damaged entry is recomputed and replaced.
     (cache / only).write_text("{")
-    assert (experiments.prototypes_for(ds, n_prototypes=10, n_init=1).vectors == first.vectors).all()
+    assert (experiments.prototypes_for(ds, n_prototypes=10, n_init=1).vectors_ == first.vectors_).all()

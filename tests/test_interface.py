@@ -120,9 +120,9 @@ def test_bad_input(fitted):
         (lambda: fitted.continuations(history, 5, frames=[0]), ValueError, "derivative window"),
         (lambda: predictor_error(fitted, "x", horizon=5), TypeError, "sequences"),
         (lambda: predictor_error(fitted, [], horizon=5), ValueError, "empty"),
-        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM, rng="x"), TypeError, "rng"),
-        (lambda: type(fitted)(n_prototypes=25, lam=-1), ValueError, "lam"),
-        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM, window=4), ValueError, "odd"),
+        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM, rng="x").fit(TEST), TypeError, "rng"),
+        (lambda: type(fitted)(n_prototypes=25, lam=-1).fit(TEST), ValueError, "lam"),
+        (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM, window=4).fit(TEST), ValueError, "odd"),
         (lambda: type(fitted)(n_prototypes=25, lam=toy.LAM).fit([TEST, TEST[:, :1]]), ValueError, "dimension"),
     ]:
         with pytest.raises(exc, match=match):
@@ -133,7 +133,8 @@ def test_bad_input(fitted):
 # The example the interface was designed from, as written in issue 9 (``path``
 # is the one name it leaves to the reader).
 SNIPPET = """
-from vlmm import PrototypeVLMM, StructuredModel, predictor_error, datasets
+from vlmm import PrototypeVLMM, StructuredModel, predictor_error
+from vlmm.study import datasets, paper
 
 d = datasets.load("silhouette")
 train = [s.C for s in d.train]                      # list of (n_frames, d) arrays; Sequence objects are accepted too
@@ -174,25 +175,25 @@ def test_default_window_is_the_replications(name):
 
     With the paper's settings and the data set's seed, ``window="auto"`` on the first release's performer
     (variability 1, regenerated in memory) makes exactly the prototypes the same settings make there. The
-    windows are kept for the calibrated data (experiments.SETTINGS says why).
+    windows are kept for the calibrated data (paper.SETTINGS says why).
     """
-    from vlmm import datasets, experiments
+    from vlmm.study import datasets, experiments, paper
     ds = datasets.synthesise(name, datasets.PARAMS[name]["seed"], datasets.STRESS_VARIABILITY)
-    s = experiments.SETTINGS[name]
+    s = paper.SETTINGS[name]
     model = PrototypeVLMM(n_prototypes=s.n_prototypes, lam=s.lam, rng=s.seed, max_memory=1)
     assert model.window == "auto"
     model.fit(ds.train)
     assert model.window_ == s.window
-    np.testing.assert_array_equal(model.prototypes_.vectors, experiments.prototypes_for(ds).vectors)
+    np.testing.assert_array_equal(model.prototypes_.vectors_, experiments.prototypes_for(ds).vectors_)
     # "auto" stays the setting, so a saved model reloads to the same settings.
     assert model.settings()["window"] == "auto" and PrototypeVLMM.from_dict(model.to_dict()).window_ == s.window
 
 
 def test_window_setting_is_checked():
     with pytest.raises(ValueError, match="window must be 'auto', None or an odd integer"):
-        PrototypeVLMM(n_prototypes=5, lam=1, window="best")
+        PrototypeVLMM(n_prototypes=5, lam=1, window="best").fit(TEST)
     with pytest.raises(ValueError, match="odd"):
-        PrototypeVLMM(n_prototypes=5, lam=1, window=4)
+        PrototypeVLMM(n_prototypes=5, lam=1, window=4).fit(TEST)
     assert PrototypeVLMM(n_prototypes=5, lam=1, window=None).window is None
     with pytest.raises(NotFittedError):
         PrototypeVLMM(n_prototypes=5, lam=1).window_

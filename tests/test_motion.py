@@ -5,8 +5,9 @@ import shutil
 import numpy as np
 import pytest
 
-from vlmm.data import datasets, motion
-from vlmm.data import markers as mk
+from vlmm import motion
+from vlmm.study.data import datasets
+from vlmm.study.data import markers as mk
 
 TWO_JOINTS = """HIERARCHY
 ROOT Hips
@@ -170,8 +171,6 @@ def test_from_positions_round_trip_removes_position_and_facing():
     assert C.shape == (40, 15) and C.min() >= 0 and C.max() <= 1
     np.testing.assert_allclose(C, X.reshape(40, -1) / motion.SCALE + 0.5, atol=1e-12)
     np.testing.assert_allclose(motion.from_configuration(C), X, atol=1e-12)
-    # The same code path as the synthetic markers.
-    assert mk.SCALE == motion.SCALE and mk.fill_gaps is motion.fill_gaps
     # Per-frame facing takes out a turn that goes on during the sequence.
     turn = np.linspace(0, 3, 40)
     Rt = np.stack([np.stack([np.cos(turn), -np.sin(turn), 0 * turn], -1),
@@ -202,7 +201,6 @@ def test_from_positions_fills_gaps_like_the_synthetic_markers():
     holed[0:3, 2] = np.nan  # before the first observation: held at the first value
     C = motion.from_positions(holed, 50, centre=[0])
     np.testing.assert_allclose(motion.from_configuration(C), X, atol=1e-12)
-    np.testing.assert_array_equal(mk.fill_gaps(holed), motion.fill_gaps(holed))
 
 
 def test_from_positions_resamples():
@@ -353,7 +351,7 @@ def test_bvh_end_to_end_to_a_fitted_model(tmp_path):
     np.testing.assert_allclose(P[:, hips].mean(axis=1), 0, atol=1e-9)
     np.testing.assert_allclose(P[:, hips, 1], 0, atol=1e-9)
     assert (P[:, hips[1], 0] > 0).all() and (P[:, 5, 2] > 0).all() and (P[:, [2, 4], 2] < -0.3).all()
-    assert model.vlmm_.n_states > 1 and 0 < error < 0.1
+    assert model.vlmm_.n_states_ > 1 and 0 < error < 0.1
     assert X.shape == (120, 6, 3) and np.isfinite(X).all()
 
 

@@ -3,8 +3,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from vlmm import PrototypeVLMM, datasets, occlusion
-from vlmm.data import markers
+from vlmm import PrototypeVLMM, occlusion
+from vlmm.study import datasets
+from vlmm.study.data import markers
+from vlmm import motion
+from vlmm.study import experiments
+from vlmm.study import comparison
 
 import toy_behaviour as toy
 
@@ -34,7 +38,7 @@ def test_the_spline_is_fill_gaps(rng):
     X = np.cumsum(rng.normal(size=(60, 2, 3)), axis=0)
     hidden = X.copy()
     hidden[20:27] = np.nan
-    expected = markers.fill_gaps(hidden)[20:27].reshape(7, 6)
+    expected = motion.fill_gaps(hidden)[20:27].reshape(7, 6)
     np.testing.assert_allclose(occlusion.spline_fill(X.reshape(60, 6), [20], 7)[0], expected)
 
 
@@ -99,11 +103,11 @@ def test_marker_ground_truth_is_the_capture_before_its_gaps():
         seen = np.isfinite(rec["raw"])
         np.testing.assert_array_equal(whole["raw"][seen], rec["raw"][seen])
         assert np.isfinite(whole["raw"]).all()
-    truth = occlusion.marker_ground_truth("test")
+    truth = experiments.marker_ground_truth("test")
     for t, whole in zip(truth, full):
         np.testing.assert_array_equal(t, markers.acquire(whole))
     assert [t.shape for t in truth] == [s.C.shape for s in ds.test]
-    np.testing.assert_array_equal(occlusion.marker_columns(["head", "r_wrist"]), [0, 1, 2, 18, 19, 20])
+    np.testing.assert_array_equal(experiments.marker_columns(["head", "r_wrist"]), [0, 1, 2, 18, 19, 20])
 
 
 def _table(bridge=(0.9, 0.5, 0.4), extrapolation=(1.5, 0.9, 1.1), linear=(0.5, 1.0, 1.0), spline=(0.6, 2.0, 3.0)):
@@ -116,20 +120,20 @@ def _table(bridge=(0.9, 0.5, 0.4), extrapolation=(1.5, 0.9, 1.1), linear=(0.5, 1
 
 
 def test_verdicts_and_crossover():
-    v = occlusion.verdicts(_table()).set_index("rule").verdict.to_dict()
+    v = comparison.occlusion_verdicts(_table()).set_index("rule").verdict.to_dict()
     # At the short gap (0.2 s) the line (0.5) beats both model fills (0.9, 1.5): the paper's claim fails there.
     assert v == {"occlusion_bridge": "holds", "occlusion_extrapolation": "fails", "occlusion_short_gaps": "fails"}
     # "holds" means the model helps, as the rule says: one model fill below the line at the short gap is enough.
-    helps = occlusion.verdicts(_table(bridge=(0.4, 0.5, 0.4))).set_index("rule").verdict
+    helps = comparison.occlusion_verdicts(_table(bridge=(0.4, 0.5, 0.4))).set_index("rule").verdict
     assert helps["occlusion_short_gaps"] == "holds"
-    assert occlusion.verdicts(_table(extrapolation=(0.45, 0.9, 1.1))).set_index("rule").verdict[
+    assert comparison.occlusion_verdicts(_table(extrapolation=(0.45, 0.9, 1.1))).set_index("rule").verdict[
         "occlusion_short_gaps"] == "holds"
-    assert occlusion.crossover(_table()).to_dict() == {"a": 1.0, "b": 1.0}
-    assert np.isnan(occlusion.crossover(_table(bridge=(0.9, 0.5, 1.2)))["a"])
-    wins = occlusion.interpolation_wins(_table())
+    assert comparison.crossover(_table()).to_dict() == {"a": 1.0, "b": 1.0}
+    assert np.isnan(comparison.crossover(_table(bridge=(0.9, 0.5, 1.2)))["a"])
+    wins = comparison.interpolation_wins(_table())
     assert list(zip(wins.dataset, wins.gap_s, wins.interpolation)) == [("a", 0.2, "linear"), ("b", 0.2, "linear")]
     # Compared with the better interpolation: a bridge below the spline but above the line fails.
-    assert occlusion.verdicts(_table(linear=(0.5, 0.4, 0.3))).verdict.iloc[0] == "fails"
+    assert comparison.occlusion_verdicts(_table(linear=(0.5, 0.4, 0.3))).verdict.iloc[0] == "fails"
 
 
 def test_bad_input(eight):
@@ -147,10 +151,10 @@ def test_bad_input(eight):
     with pytest.raises(TypeError, match="integers"):
         occlusion.spline_fill(C, [10.5], 5)
     with pytest.raises(ValueError, match="unknown markers"):
-        occlusion.marker_columns(["tail"])
+        experiments.marker_columns(["tail"])
     with pytest.raises(ValueError, match="split"):
-        occlusion.marker_ground_truth("validation")
+        experiments.marker_ground_truth("validation")
     with pytest.raises(ValueError, match="lacks columns"):
-        occlusion.verdicts(pd.DataFrame(dict(dataset=["a"])))
+        comparison.occlusion_verdicts(pd.DataFrame(dict(dataset=["a"])))
     with pytest.raises(ValueError, match="needs the methods"):
-        occlusion.verdicts(_table().query("method != 'linear'"))
+        comparison.occlusion_verdicts(_table().query("method != 'linear'"))

@@ -12,7 +12,7 @@ import yaml
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 
-from vlmm.paths import ROOT
+from vlmm.study.paths import ROOT
 
 
 def pins():

@@ -1,7 +1,7 @@
 """Figure helpers with logic of their own (the drawing itself is checked by the committed figures)."""
 import numpy as np
 
-from vlmm.plotting.figures import key_layout
+from vlmm.study.plotting.figures import key_layout
 
 
 def test_key_layout_puts_the_hub_in_the_centre_and_neighbours_side_by_side():
@@ -32,12 +32,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.colors import to_hex  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from vlmm import VLMM, plotting  # noqa: E402
-from vlmm.data.sources import toy_routine  # noqa: E402
-from vlmm.plotting import figures, measured, stick  # noqa: E402
+from vlmm import VLMM
+from vlmm.study import plotting  # noqa: E402
+from vlmm.study.data.sources import toy_routine  # noqa: E402
+from vlmm.study.plotting import figures, measured, stick  # noqa: E402
 from vlmm.prediction import PredictionError  # noqa: E402
 
 
@@ -146,7 +146,7 @@ def test_contour_strip_names_its_movements_and_has_a_legend(styled):
 
 
 def test_gait_legs_differ_by_line_style(styled):
-    from vlmm.data.datasets import GAIT_MARKERS
+    from vlmm.study.data.datasets import GAIT_MARKERS
     X = np.random.default_rng(1).normal(size=(3, len(GAIT_MARKERS), 3))
     fig, ax = plt.subplots()
     stick.gait_strip(ax, X, every=1)
@@ -166,7 +166,7 @@ def test_automaton_labels_cover_no_node(styled):
     nodes = [(to_px(c.center), to_px(c.center + np.array([c.radius, 0]))[0] - to_px(c.center)[0])
              for c in ax.patches if isinstance(c, plt.Circle)]
     labels = [t for t in ax.texts if t.get_bbox_patch() is not None]
-    assert len(nodes) == model.n_states and labels
+    assert len(nodes) == model.n_states_ and labels
     for text in labels:
         box = text.get_window_extent(renderer)
         for centre, r in nodes:

@@ -17,8 +17,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from vlmm import _io, paths
-from vlmm.data import datasets, motion
+from vlmm import _io
+from vlmm.study import paths
+from vlmm import motion
+from vlmm.study.data import datasets
 
 
 def refused(exc, where, what):
@@ -92,7 +94,7 @@ def test_c3d_directory_does_not_hang(c3d_bytes, tmp_path):
     # ezc3d 1.7.2 spins at 100 % CPU on a directory, and cannot be interrupted.
     (tmp_path / "walk.c3d").mkdir()
     out = in_child(f"""
-        from vlmm.data import motion
+        from vlmm import motion
         try:
             motion.read_c3d({str(tmp_path / 'walk.c3d')!r})
         except ValueError as exc:
@@ -107,7 +109,7 @@ def test_c3d_cut_in_the_parameter_section_does_not_crash(cut, c3d_bytes, tmp_pat
     path = tmp_path / "cut.c3d"
     path.write_bytes(c3d_bytes[:cut])
     out = in_child(f"""
-        from vlmm.data import motion
+        from vlmm import motion
         try:
             motion.read_c3d({str(path)!r})
         except ValueError as exc:
@@ -123,7 +125,7 @@ def test_c3d_parameter_section_sweep_neither_hangs_nor_crashes(c3d_bytes, tmp_pa
     src.write_bytes(c3d_bytes[:DATA_AT + 2944 * 3])
     out = in_child(f"""
         import numpy as np
-        from vlmm.data import motion
+        from vlmm import motion
         src = open({str(src)!r}, "rb").read()
         path, outcomes = {str(tmp_path / "case.c3d")!r}, set()
         rng = np.random.default_rng(0)

@@ -4,7 +4,7 @@ import re
 import pytest
 
 from tools import readme as _readme
-from vlmm.paths import ROOT
+from vlmm.study.paths import ROOT
 
 README = (ROOT / "README.md").read_text()
 GUIDE = ROOT / "notebooks" / "README.md"

@@ -5,8 +5,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from vlmm import VLMM, NotFittedError, Prototypes, PrototypeVLMM, StructuredModel, evaluation, recognition
-from vlmm.data.datasets import Sequence
+from vlmm import VLMM, NotFittedError, Prototypes, PrototypeVLMM, StructuredModel, recognition
+from vlmm.study import evaluation
+from vlmm.study.data.datasets import Sequence
+from vlmm.study import comparison
 
 FPS = 25
 
@@ -31,8 +33,7 @@ def toy():
     rng = np.random.default_rng(5)
     train = [_routine(rng), _routine(rng)]
     test = [_routine(rng, order=("Y", "X", "Y"))]
-    protos = Prototypes(16, lam=2.0, window=5, rng=0)
-    protos.fit([protos.augment(s.C) for s in train])
+    protos = Prototypes(16, lam=2.0, window=5, rng=0).fit(train)
     mm = recognition.MovementModels(lambda label: PrototypeVLMM(prototypes=protos, max_memory=3)).fit(train)
     return train, test, protos, mm
 
@@ -197,26 +198,26 @@ def _table(vlmm=1.0, first=1.0, hmm=0.9, structured=0.85, window=0.9, prefix=(1.
 
 
 def test_verdicts_follow_the_rules():
-    v = recognition.verdicts(_table()).set_index("rule").verdict.to_dict()
+    v = comparison.recognition_verdicts(_table()).set_index("rule").verdict.to_dict()
     # Every classifier names every prefix: a ceiling, not a loss.
     assert v == {"recognition_offline": "holds", "recognition_vs_baselines": "inconclusive (ceiling)",
                  "recognition_online": "holds"}
     # Better than both by 5 segments to none: the exact one-sided sign test gives 1/32 < 0.05.
-    v = recognition.verdicts(_table(vlmm=0.95, first=0.9, hmm=0.8, structured=0.7, prefix=(0.95, 0.7, 0.7),
+    v = comparison.recognition_verdicts(_table(vlmm=0.95, first=0.9, hmm=0.8, structured=0.7, prefix=(0.95, 0.7, 0.7),
                                     counts=((5, 0), (7, 1)))).set_index("rule").verdict
     assert list(v) == ["holds", "holds", "fails"]
     # 4 to 0 is not enough (1/16), nor 6 to 2 (p = 0.14): inconclusive, not "fails".
     for counts in (((4, 0), (6, 0)), ((6, 2), (6, 0))):
-        assert recognition.verdicts(_table(prefix=(0.9, 0.7, 0.6), counts=counts)).verdict.iloc[1] == "inconclusive"
+        assert comparison.recognition_verdicts(_table(prefix=(0.9, 0.7, 0.6), counts=counts)).verdict.iloc[1] == "inconclusive"
     # A baseline better by the same test fails the rule.
-    assert recognition.verdicts(_table(prefix=(0.7, 0.95, 0.6), counts=((0, 5), (3, 0)))).verdict.iloc[1] == "fails"
+    assert comparison.recognition_verdicts(_table(prefix=(0.7, 0.95, 0.6), counts=((0, 5), (3, 0)))).verdict.iloc[1] == "fails"
     # The offline rule needs the level on the prefixes too.
-    assert recognition.verdicts(_table(vlmm=0.85)).verdict.iloc[0] == "fails"
-    assert recognition.verdicts(_table(prefix=(0.85, 0.8, 0.8))).verdict.iloc[0] == "fails"
-    values = recognition.verdicts(_table(prefix=(0.95, 0.7, 0.7), counts=((5, 0), (6, 1))))["values"].iloc[1]
+    assert comparison.recognition_verdicts(_table(vlmm=0.85)).verdict.iloc[0] == "fails"
+    assert comparison.recognition_verdicts(_table(prefix=(0.85, 0.8, 0.8))).verdict.iloc[0] == "fails"
+    values = comparison.recognition_verdicts(_table(prefix=(0.95, 0.7, 0.7), counts=((5, 0), (6, 1))))["values"].iloc[1]
     assert "first order 0.700 (5:0, p = 0.03)" in values and "HMM 0.700 (6:1, p = 0.06)" in values
     # 6 to 1 (p = 8/128) is just short.
-    assert recognition.verdicts(_table(prefix=(0.95, 0.7, 0.7), counts=((5, 0), (6, 1)))).verdict.iloc[1] == \
+    assert comparison.recognition_verdicts(_table(prefix=(0.95, 0.7, 0.7), counts=((5, 0), (6, 1)))).verdict.iloc[1] == \
         "inconclusive"
 
 
@@ -249,6 +250,6 @@ def test_bad_input(toy):
     with pytest.raises(ValueError, match="one prediction per sequence"):
         recognition.score_online([], test)
     with pytest.raises(ValueError, match="lacks columns"):
-        recognition.verdicts(pd.DataFrame(dict(dataset=["x"])))
+        comparison.recognition_verdicts(pd.DataFrame(dict(dataset=["x"])))
     with pytest.raises(TypeError, match="cannot score"):
         recognition.log_likelihood(object(), test[0].C)

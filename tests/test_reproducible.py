@@ -8,14 +8,15 @@ import precision
 import pytest
 from matplotlib.testing.compare import compare_images
 
-from vlmm import _io, calibration, claims, plotting
-from vlmm.paths import COMMITTED_FIGURES
+from vlmm import _io
+from vlmm.study import calibration, claims, plotting
+from vlmm.study.paths import COMMITTED_FIGURES
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 REGENERATED = os.environ.get("VLMM_REGENERATED")
-# Written by the replicate study (python -m vlmm.claims) and by `make fragility` (tools/portability.py), not by a
+# Written by the replicate study (python -m vlmm.study.claims) and by `make fragility` (tools/portability.py), not by a
 # notebook: tests/test_claims.py re-runs a replicate of each data set, and checks fragility.csv is current.
 FRAGILITY = ("fragility.csv", "fragility_causes.csv")
 MADE_ELSEWHERE = (*claims.OUTPUTS, *calibration.OUTPUTS, *FRAGILITY)

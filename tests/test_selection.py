@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 import reference as ref
 from vlmm import VLMM
 from vlmm import selection as sel
-from vlmm.data.sources import ContextTreeSource
+from vlmm.study.data.sources import ContextTreeSource
 from vlmm.counting import assemble, count_levels, count_prefix_tree, prune
 
 
@@ -148,7 +148,7 @@ def test_counting_at_zero_then_pruning_equals_counting_at_epsilon(seqs, max_memo
 def assert_folds_match_fits_from_scratch(seqs, n_symbols, max_memory, grid, cv):
     """Every fold's counts, pruned at every (N, ε), equal a fit from scratch on its training pieces."""
     lengths = [s.size for s in seqs]
-    pieces = sel.fold_sequences(seqs, cv)
+    pieces = ref.fold_sequences(seqs, cv)
     v_folds = [sum(t.size for t in train) for train, _ in pieces]
     levels = sel.count_for_folds(seqs, n_symbols, max_memory, min(grid), v_folds)
     for (start, stop), (train, _), v in zip(sel.fold_ranges(lengths, cv), pieces, v_folds):
@@ -191,7 +191,7 @@ def test_cross_validated_loss_equals_fits_from_scratch(rng, smoothing, lengths, 
     seqs = sticky(rng, 3, lengths)
     grid = [0.0, 1e-3, 3e-3, 1e-2, 3e-2]
     table, _ = sel.cross_validate(seqs, 3, [2, 5], grid, cv, smoothing)
-    pieces = sel.fold_sequences(seqs, cv)
+    pieces = ref.fold_sequences(seqs, cv)
     total = sum(lengths)
     for row in table.itertuples():
         bits = 0.0
@@ -199,7 +199,7 @@ def test_cross_validated_loss_equals_fits_from_scratch(rng, smoothing, lengths, 
             m = VLMM(row.max_memory, row.epsilon, smoothing=smoothing).fit(train, n_symbols=3)
             bits += m.log_loss(test) * sum(t.size for t in test)
         assert row.bits_per_symbol == pytest.approx(bits / total, abs=1e-12)
-        assert row.n_contexts == VLMM(row.max_memory, row.epsilon).fit(seqs, n_symbols=3).n_contexts
+        assert row.n_contexts == VLMM(row.max_memory, row.epsilon).fit(seqs, n_symbols=3).n_contexts_
     best = table.loc[table["chosen"]].iloc[0]
     assert best.bits_per_symbol == table["bits_per_symbol"].min()
 
@@ -207,16 +207,16 @@ def test_cross_validated_loss_equals_fits_from_scratch(rng, smoothing, lengths, 
 def test_folds_partition_the_tokens():
     seqs = [np.arange(7), np.arange(3), np.arange(5)]
     for cv in (2, 3, 5):
-        pieces = sel.fold_sequences(seqs, cv)
+        pieces = ref.fold_sequences(seqs, cv)
         held = np.concatenate([np.concatenate(test) for _, test in pieces])
         assert held.size == 15 and len(pieces) == cv
         for train, test in pieces:
             assert sum(t.size for t in train) + sum(t.size for t in test) == 15
     # At least as many sequences as folds: whole sequences, split in order.
-    assert [len(test) for _, test in sel.fold_sequences(seqs, 3)] == [1, 1, 1]
-    assert [len(test) for _, test in sel.fold_sequences(seqs, 2)] == [2, 1]
+    assert [len(test) for _, test in ref.fold_sequences(seqs, 3)] == [1, 1, 1]
+    assert [len(test) for _, test in ref.fold_sequences(seqs, 2)] == [2, 1]
     # One sequence: contiguous blocks; the training parts around a block are separate sequences.
-    train, test = sel.fold_sequences([np.arange(10)], 5)[2]
+    train, test = ref.fold_sequences([np.arange(10)], 5)[2]
     assert [t.tolist() for t in test] == [[4, 5]]
     assert [t.tolist() for t in train] == [[0, 1, 2, 3], [6, 7, 8, 9]]
 
@@ -267,12 +267,16 @@ def test_select_chooses_memory_and_epsilon():
     table = model.selection_
     assert len(table) == 16 and table["chosen"].sum() == 1
     chosen = table.loc[table["chosen"]].iloc[0]
-    assert (model.max_memory, model.epsilon_) == (chosen.max_memory, chosen.epsilon)
+    assert (model.max_memory_, model.epsilon_) == (chosen.max_memory, chosen.epsilon)
+    assert model.max_memory == [1, 2, 4, 8] and model.epsilon == grid   # the settings stay as given
     assert chosen.bits_per_symbol == table["bits_per_symbol"].min()
     assert table.loc[table["max_memory"] == 1, "bits_per_symbol"].min() > chosen.bits_per_symbol
     # Refitting chooses ε again at the chosen N: the same model.
-    refit = VLMM(model.max_memory, model.epsilon, cv=4).fit(seqs)
+    refit = VLMM(model.max_memory_, model.epsilon, cv=4).fit(seqs)
     assert refit.to_dict()["contexts"] == model.to_dict()["contexts"] and refit.epsilon_ == model.epsilon_
+    # Refitting the same settings (both grids) chooses the same pair: the same model.
+    again = VLMM(**model.get_params()).fit(seqs)
+    assert again.to_dict() == model.to_dict()
 
 
 @pytest.mark.parametrize("smoothing", ["witten-bell", "kneser-ney"])
@@ -323,7 +327,7 @@ def test_version_2_files_still_load():
 ])
 def test_bad_selection_parameters(kwargs, exc, match):
     with pytest.raises(exc, match=match):
-        VLMM(**kwargs)
+        VLMM(**kwargs).fit([0, 1, 0, 1, 1, 0, 1, 0, 0, 1])
 
 
 def test_bad_selection_use():

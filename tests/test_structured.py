@@ -6,10 +6,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.spatial.distance import cdist
 
+import reference as ref
 import toy_behaviour as toy
-from vlmm import StructuredModel, datasets, evaluation, experiments, predictor_error
-from vlmm.dtw import OpenEndDTW, dtw, pairwise
-from vlmm.evaluation import JUMP, movement_blocks, order_fractions, template_labels, templates_per_repetition
+from vlmm import StructuredModel, predictor_error
+from vlmm.study import datasets, evaluation, experiments
+from vlmm.dtw import OpenEndDTW, pairwise
+from vlmm.study.evaluation import JUMP, movement_blocks, order_fractions, template_labels, templates_per_repetition
 from vlmm.structured import key_prototypes, pause_keys
 
 
@@ -24,14 +26,6 @@ def brute_dtw(cost):
     return D[1:, 1:]
 
 
-@given(st.integers(1, 7), st.integers(1, 7), st.integers(0, 2**31))
-def test_dtw_matches_brute_force(n, m, seed):
-    rng = np.random.default_rng(seed)
-    a, b = rng.normal(size=(n, 3)), rng.normal(size=(m, 3))
-    cost = np.linalg.norm(a[:, None] - b[None], axis=2)
-    assert dtw(a, b) == pytest.approx(brute_dtw(cost)[-1, -1], rel=1e-12)
-
-
 def test_pairwise_matches_single_dtw(rng):
     table = rng.random((6, 6))
     table = table + table.T
@@ -40,7 +34,7 @@ def test_pairwise_matches_single_dtw(rng):
     D = pairwise(seqs, table)
     for i in range(7):
         for j in range(7):
-            want = 0.0 if i == j else dtw(seqs[i], seqs[j], table) / (len(seqs[i]) + len(seqs[j]))
+            want = 0.0 if i == j else ref.dtw(seqs[i], seqs[j], table) / (len(seqs[i]) + len(seqs[j]))
             assert D[i, j] == pytest.approx(want, rel=1e-12, abs=1e-15)
 
 
@@ -144,7 +138,7 @@ def test_equations_13_and_14_against_the_toy_by_hand(toy_model):
     prior = np.empty(2)
     prior[[a, b]] = [4 / 6, 2 / 6]
     # Observed since the last key: the rest pose and the first two points of the straight path.
-    P = m.prototypes_.vectors
+    P = m.prototypes_.vectors_
     observed = toy.template_tokens("a")[:3]
     costs = np.empty(2)
     for k, kind in ((a, "a"), (b, "b")):
@@ -174,7 +168,7 @@ def test_theta_fallback_and_softmin_likelihood(toy_model):
     assert fallback
     np.testing.assert_allclose(post, (1 - costs / costs.sum()) / (1 - costs / costs.sum()).sum())
     # Softmin: exp(-(c - min c) / (τ s)), s the median nearest-neighbour distance of the prototypes.
-    P = m.prototypes_.vectors
+    P = m.prototypes_.vectors_
     d = cdist(P, P)
     np.fill_diagonal(d, np.inf)
     scale = np.median(d.min(axis=1))
@@ -318,9 +312,9 @@ def test_structured_prediction_runs_and_refuses_bad_input(fitted):
     with pytest.raises(ValueError, match="dimensions"):
         predictor_error(sm, C[:, :20], horizon=5)
     with pytest.raises(ValueError, match="likelihood"):
-        StructuredModel(n_prototypes=5, lam=1, likelihood="best")
+        StructuredModel(n_prototypes=5, lam=1, likelihood="best").fit(C)
     with pytest.raises(ValueError, match="current_template"):
-        StructuredModel(n_prototypes=5, lam=1, current_template="best")
+        StructuredModel(n_prototypes=5, lam=1, current_template="best").fit(C)
     with pytest.raises(ValueError, match="costs"):
         sm.posterior(0, 0, [1.0] * 99)
 

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from vlmm import PrototypeVLMM, predictor_error, tuning
+from vlmm.prototypes import smallest_window
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,7 @@ def test_grid_search_scores_on_validation_frames_and_picks_the_lowest(eight):
     again = make(**grid[0]).fit(fit)
     want = predictor_error(again, validate, horizon=20, n_samples=3, rng=1, every=5, progress=False).overall
     assert table.mean_E[0] == want
-    np.testing.assert_array_equal(model.prototypes_.vectors, make(**best).fit(fit).prototypes_.vectors)
+    np.testing.assert_array_equal(model.prototypes_.vectors_, make(**best).fit(fit).prototypes_.vectors_)
     with pytest.raises(ValueError, match="grid is empty"):
         tuning.grid_search(make, [], eight, horizon=20)
     with pytest.raises(ValueError, match="no setting of the grid could be fitted"):
@@ -59,9 +60,9 @@ def test_refit_takes_the_best_usable_setting(eight):
 
 
 def test_smallest_window_stops_at_the_first_that_passes(eight):
-    table, window = tuning.smallest_window(eight, [9, 3, 5, 7], n_prototypes=24, lam=10)
+    table, window = smallest_window(eight, [9, 3, 5, 7], n_prototypes=24, lam=10)
     assert table.window.tolist() == sorted(table.window.tolist()) and table.window.tolist()[0] == 3
     assert window == table.window.iloc[-1] and table.flicker.iloc[-1] < 0.03
     assert (table.flicker.iloc[:-1] >= 0.03).all()
-    table, window = tuning.smallest_window(eight, [3, 5], n_prototypes=24, lam=10, limit=0.0)
+    table, window = smallest_window(eight, [3, 5], n_prototypes=24, lam=10, limit=0.0)
     assert window is None and table.window.tolist() == [3, 5]

@@ -1,11 +1,13 @@
-"""Intervals for comparisons on one recording (vlmm.uncertainty) and the real-motion rows they decide."""
+"""Intervals for comparisons on one recording (vlmm.study.uncertainty) and the real-motion rows they decide."""
 import itertools
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from vlmm import PrototypeVLMM, StructuredModel, comparison, predictor_error, uncertainty
+from vlmm import PrototypeVLMM, StructuredModel, predictor_error
+from vlmm.study import comparison, uncertainty
+from vlmm import prediction
 
 import toy_behaviour as toy
 
@@ -28,7 +30,7 @@ def test_frame_errors_are_predictor_error_kept_per_frame(eight, every):
     for model in models.values():
         parts = [C[:400], C[400:]]
         want = predictor_error(model, parts, horizon=20, n_samples=3, rng=7, every=every, progress=False)
-        got = uncertainty.frame_errors(model, parts, horizon=20, n_samples=3, rng=7, every=every)
+        got = prediction.frame_errors(model, parts, horizon=20, n_samples=3, rng=7, every=every)
         r = got.result()
         np.testing.assert_array_equal(r.mean, want.mean)
         np.testing.assert_array_equal(r.mad, want.mad)
@@ -45,20 +47,20 @@ def test_frame_errors_are_predictor_error_kept_per_frame(eight, every):
 
 def test_pooling_runs_is_drawing_them_together(eight):
     models, C, _ = eight
-    a = uncertainty.frame_errors(models["vlmm"], C, horizon=15, n_samples=2, rng=1, every=5)
-    b = uncertainty.frame_errors(models["vlmm"], C, horizon=15, n_samples=2, rng=2, every=5)
+    a = prediction.frame_errors(models["vlmm"], C, horizon=15, n_samples=2, rng=1, every=5)
+    b = prediction.frame_errors(models["vlmm"], C, horizon=15, n_samples=2, rng=2, every=5)
     both = a + b
     total, count = both.sums()
     np.testing.assert_allclose(total, a.sums()[0] + b.sums()[0])
     assert (count == a.sums()[1] + b.sums()[1]).all()
     with pytest.raises(ValueError, match="same frames"):
-        a + uncertainty.frame_errors(models["vlmm"], C, horizon=15, n_samples=2, rng=2, every=6)
+        a + prediction.frame_errors(models["vlmm"], C, horizon=15, n_samples=2, rng=2, every=6)
 
 
 def test_same_predictions_tells_one_model_from_two(eight):
     models, C, train = eight
-    errors = {k: uncertainty.frame_errors(m, C, horizon=15, n_samples=3, rng=4, every=5) for k, m in models.items()}
-    again = uncertainty.frame_errors(models["vlmm"], C, horizon=15, n_samples=3, rng=4, every=5)
+    errors = {k: prediction.frame_errors(m, C, horizon=15, n_samples=3, rng=4, every=5) for k, m in models.items()}
+    again = prediction.frame_errors(models["vlmm"], C, horizon=15, n_samples=3, rng=4, every=5)
     assert uncertainty.same_predictions(errors["vlmm"], again) and uncertainty.same_frames(errors["vlmm"], again).all()
     # Other prototypes: other predictions, from (almost) every frame.
     assert not uncertainty.same_predictions(errors["coarse"], errors["vlmm"])
@@ -75,7 +77,7 @@ def _frames(totals, horizon=2):
     """FrameErrors with one continuation per frame, one sequence, errors ``totals`` (n,) at every T."""
     totals = np.asarray(totals, float)
     n = totals.size
-    return uncertainty.FrameErrors(np.zeros(n, int), np.arange(n), np.arange(n),
+    return prediction.FrameErrors(np.zeros(n, int), np.arange(n), np.arange(n),
                                    np.repeat(totals[:, None], horizon, axis=1).astype(np.float32))
 
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 import reference as ref
 from vlmm import VLMM, NotFittedError
-from vlmm.data.sources import ContextTreeSource
+from vlmm.study.data.sources import ContextTreeSource
 
 # ----------------------------------------------------------------- toy example
 # The sequence 0 1 0 1 0 2 with N = 2, worked by hand.
@@ -34,21 +34,21 @@ def test_toy_counts_and_delta_h():
     assert table.loc[[(1, 0)], "next_counts"].item() == {1: 1, 2: 1}
     for ctx, dh in TOY_DH.items():
         assert table.loc[[ctx], "delta_h"].item() == pytest.approx(dh, abs=1e-15)
-    assert m.states == [(), (0,), (1,), (1, 0), (0, 1)]
-    assert m.n_states == 5 and m.n_contexts == 5
+    assert m.states_ == [(), (0,), (1,), (1, 0), (0, 1)]
+    assert m.n_states_ == 5 and m.n_contexts_ == 5
 
 
 def test_toy_pruning_by_epsilon():
     # ε between ΔH(10, 0) = 0.0196 and ΔH(1, ()) = 0.231: only the length-1 contexts survive.
     m = VLMM(max_memory=2, epsilon=0.05).fit(TOY)
-    assert m.states == [(), (0,), (1,)]
+    assert m.states_ == [(), (0,), (1,)]
     # ε = 0.25 keeps only (0,): ΔH(1, ()) = 0.231 < 0.25 <= ΔH(0, ()) = 0.347.
-    assert VLMM(max_memory=2, epsilon=0.25).fit(TOY).states == [(), (0,)]
+    assert VLMM(max_memory=2, epsilon=0.25).fit(TOY).states_ == [(), (0,)]
 
 
 def test_toy_automaton():
     m = VLMM(max_memory=2, epsilon=0.0).fit(TOY)
-    s = {mem: i for i, mem in enumerate(m.states)}
+    s = {mem: i for i, mem in enumerate(m.states_)}
     np.testing.assert_allclose(m.emission_probs(s[()]), [3 / 6, 2 / 6, 1 / 6])
     np.testing.assert_allclose(m.emission_probs(s[(1, 0)]), [0, 1 / 2, 1 / 2])
     assert m.transition(s[(1, 0)], 1) == s[(0, 1)]
@@ -56,9 +56,9 @@ def test_toy_automaton():
     assert m.transition(s[(0,)], 2) == s[()]       # no state (2,): longest suffix is ()
     assert m.transition(s[(0, 1)], 2) == s[()]     # unseen event: back-off
     # π: tokens are emitted from (), (0), (01), (10), (01), (10).
-    np.testing.assert_allclose(m.start_probs, [1 / 6, 1 / 6, 0, 2 / 6, 2 / 6])
+    np.testing.assert_allclose(m.start_probs_, [1 / 6, 1 / 6, 0, 2 / 6, 2 / 6])
     # Recognition: 0 1 then 2 is unseen after (0 1): back to (), then 2, 2, 0.
-    assert [m.states[i] for i in m.recognise([0, 1, 2, 2, 0])] == [(0,), (0, 1), (), (), (0,)]
+    assert [m.states_[i] for i in m.recognise([0, 1, 2, 2, 0])] == [(0,), (0, 1), (), (), (0,)]
 
 
 def test_toy_witten_bell_by_hand():
@@ -95,16 +95,16 @@ def test_matches_brute_force(rng, n_symbols, max_memory, epsilon):
         if mem:
             assert dh == pytest.approx(ref.delta_h(nxt, mem, sum(map(len, seqs))), rel=1e-9, abs=1e-15)
     Q = ref.states(pst)
-    assert set(m.states) == Q and len(m.states) == len(Q) and m.states[0] == ()
-    for i, mem in enumerate(m.states):
+    assert set(m.states_) == Q and len(m.states_) == len(Q) and m.states_[0] == ()
+    for i, mem in enumerate(m.states_):
         ctx = ref.longest_suffix(mem, pst)
         total = sum(nxt[ctx].values())
         want = np.array([nxt[ctx][a] / total for a in range(n_symbols)])
         np.testing.assert_allclose(m.emission_probs(i), want, rtol=1e-12)
         for a in np.flatnonzero(want):
-            assert m.states[m.transition(i, a)] == ref.longest_suffix(mem + (int(a),), Q)
+            assert m.states_[m.transition(i, a)] == ref.longest_suffix(mem + (int(a),), Q)
     for s in seqs:
-        assert [m.states[i] for i in m.recognise(s)] == ref.recognise(s, Q, pst, nxt, max_memory)
+        assert [m.states_[i] for i in m.recognise(s)] == ref.recognise(s, Q, pst, nxt, max_memory)
     probe = rng.integers(n_symbols, size=12)
     for t in range(len(probe)):
         p = m.predict_proba(probe[:t])
@@ -119,7 +119,7 @@ def test_recognition_back_off_matches_reference(rng):
     Q = ref.states(pst)
     for _ in range(20):
         probe = rng.integers(5, size=40)
-        assert [m.states[i] for i in m.recognise(probe)] == ref.recognise(probe, Q, pst, nxt, 4)
+        assert [m.states_[i] for i in m.recognise(probe)] == ref.recognise(probe, Q, pst, nxt, 4)
 
 
 # ------------------------------------------------------------------ properties
@@ -129,15 +129,15 @@ sequences = st.lists(st.lists(st.integers(0, 3), min_size=1, max_size=40), min_s
 @given(sequences, st.integers(0, 6), st.sampled_from([0.0, 1e-4, 1e-2, 0.1]))
 def test_distributions_and_transitions(seqs, max_memory, epsilon):
     m = VLMM(max_memory, epsilon).fit(seqs, n_symbols=4)
-    assert m.start_probs.sum() == pytest.approx(1) and (m.start_probs >= 0).all()
-    Q = set(m.states)
-    assert () == m.states[0] and len(Q) == m.n_states
+    assert m.start_probs_.sum() == pytest.approx(1) and (m.start_probs_ >= 0).all()
+    Q = set(m.states_)
+    assert () == m.states_[0] and len(Q) == m.n_states_
     assert all(len(q) <= max_memory for q in Q)
-    for i, mem in enumerate(m.states):
+    for i, mem in enumerate(m.states_):
         g = m.emission_probs(i)
         assert g.sum() == pytest.approx(1) and (g >= 0).all()
         for a in np.flatnonzero(g):
-            assert m.states[m.transition(i, a)] == ref.longest_suffix(mem + (int(a),), Q)
+            assert m.states_[m.transition(i, a)] == ref.longest_suffix(mem + (int(a),), Q)
     h = [v for s in seqs for v in s][:7]
     p = m.predict_proba(h)
     assert (p > 0).all() and p.sum() == pytest.approx(1, abs=1e-12)
@@ -153,8 +153,8 @@ def test_epsilon_zero_keeps_every_context(seqs, max_memory):
 @given(sequences, st.integers(0, 6))
 def test_huge_epsilon_leaves_only_initial_state(seqs, max_memory):
     m = VLMM(max_memory, 1e9).fit(seqs, n_symbols=4)
-    assert m.states == [()]
-    assert VLMM(max_memory, math.inf).fit(seqs, n_symbols=4).states == [()]
+    assert m.states_ == [()]
+    assert VLMM(max_memory, math.inf).fit(seqs, n_symbols=4).states_ == [()]
 
 
 @given(sequences, st.integers(0, 6), st.integers(0, 2**32 - 1))
@@ -186,9 +186,9 @@ def test_save_load_is_exact(tmp_path_factory, seqs, max_memory, epsilon):
     m.save(path)
     m2 = VLMM.load(path)
     assert m2.to_dict() == m.to_dict()
-    assert m2.states == m.states
-    np.testing.assert_array_equal(m2.start_probs, m.start_probs)
-    for i in range(m.n_states):
+    assert m2.states_ == m.states_
+    np.testing.assert_array_equal(m2.start_probs_, m.start_probs_)
+    for i in range(m.n_states_):
         np.testing.assert_array_equal(m2.emission_probs(i), m.emission_probs(i))
     probe = [v for s in seqs for v in s]
     np.testing.assert_array_equal(m2.recognise(probe), m.recognise(probe))
@@ -232,8 +232,8 @@ def test_large_alphabet():
     rng = np.random.default_rng(3)
     x = rng.integers(1500, size=20_000)
     m = VLMM(max_memory=3, epsilon=0.0).fit(x, n_symbols=2000)
-    assert m.n_symbols == 2000
-    assert m.n_contexts == len(ref.context_counts([x], 3))
+    assert m.n_symbols_ == 2000
+    assert m.n_contexts_ == len(ref.context_counts([x], 3))
     assert m.predict_proba(x[:5]).sum() == pytest.approx(1)
     assert m.emission_probs(0)[1999] == 0
 
@@ -241,7 +241,7 @@ def test_large_alphabet():
 def test_first_order_model_is_vlmm_n1_eps0(rng):
     x = rng.integers(5, size=300)
     m = VLMM(max_memory=1, epsilon=0.0).fit(x)
-    assert sorted(m.states) == [()] + [(a,) for a in range(5)]
+    assert sorted(m.states_) == [()] + [(a,) for a in range(5)]
     counts = np.zeros((5, 5))
     np.add.at(counts, (x[:-1], x[1:]), 1)
     for a in range(5):
@@ -251,11 +251,11 @@ def test_first_order_model_is_vlmm_n1_eps0(rng):
 # --------------------------------------------------------------- legal edges
 def test_sequence_shorter_than_memory_and_one_symbol():
     m = VLMM(max_memory=10, epsilon=0.0).fit([[0, 0, 0], [0]])
-    assert m.states == [(), (0,), (0, 0)]
+    assert m.states_ == [(), (0,), (0, 0)]
     assert m.predict_proba([0, 0, 0]) == pytest.approx([1.0])
     assert m.generate(4, rng=0).tolist() == [0, 0, 0, 0]
     m0 = VLMM(max_memory=0, epsilon=0.0).fit([1, 2, 2])
-    assert m0.states == [()] and m0.n_symbols == 3
+    assert m0.states_ == [()] and m0.n_symbols_ == 3
 
 
 def test_accepts_lists_tuples_and_arrays():
@@ -274,8 +274,10 @@ def test_accepts_lists_tuples_and_arrays():
     (dict(epsilon="0.1"), TypeError, "epsilon"),
 ])
 def test_bad_parameters(kwargs, exc, match):
+    model = VLMM(**kwargs)            # settings are stored as given (scikit-learn's convention) ...
+    assert model.get_params()[next(iter(kwargs))] is next(iter(kwargs.values()))
     with pytest.raises(exc, match=match):
-        VLMM(**kwargs)
+        model.fit([0, 1, 0, 1])       # ... and checked by fit
 
 
 @pytest.mark.parametrize("seqs,exc,match", [
@@ -316,7 +318,7 @@ def test_bad_use_after_fit():
     with pytest.raises(ValueError, match="mode"):
         m.generate(5, mode="greedy")
     with pytest.raises(ValueError, match="state index"):
-        m.emission_probs(m.n_states)
+        m.emission_probs(m.n_states_)
     with pytest.raises(ValueError, match="state index"):
         m.transition(-1, 0)
     with pytest.raises(ValueError, match="alphabet"):

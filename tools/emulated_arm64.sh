@@ -50,7 +50,7 @@ sys.path[:0] = ["/root/vlmm", "/root/vlmm/tests"]
 import numpy as np
 import precision
 import threadpoolctl
-from vlmm import claims
+from vlmm.study import claims
 lines = open("/root/vlmm/figures/replicates.csv").read().splitlines()
 out = dict(machine=platform.machine(), kernel=threadpoolctl.threadpool_info()[0].get("architecture", ""))
 for name in ("silhouette", "markers"):

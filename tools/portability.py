@@ -161,8 +161,8 @@ def check(scratch):
 # ---- fragility -----------------------------------------------------------------------------------------
 
 def study(tree, env, out, log, *extra):
-    """The replicate study's calibrated condition alone (``python -m vlmm.claims --study-only``) in ``tree``."""
-    run([PYTHON, "-m", "vlmm.claims", "--study-only", out, "--condition", "calibrated", *extra], tree, env, log)
+    """The replicate study's calibrated condition alone (``python -m vlmm.study.claims --study-only``) in ``tree``."""
+    run([PYTHON, "-m", "vlmm.study.claims", "--study-only", out, "--condition", "calibrated", *extra], tree, env, log)
     import pandas as pd
     return _calibrated(pd.read_csv(out))
 
@@ -182,7 +182,7 @@ def old_study(commit, env, scratch, log):
         subprocess.run(["git", "worktree", "add", "-q", "-f", "--detach", str(tree), commit], cwd=ROOT, check=True)
     figures = scratch / f"figures-{commit}-{len(list(scratch.glob(f'figures-{commit}-*')))}"
     figures.mkdir()
-    run([PYTHON, "-m", "vlmm.claims"], tree, {**env, "PYTHONPATH": str(tree), "VLMM_FIGURES": str(figures)}, log)
+    run([PYTHON, "-m", "vlmm.study.claims"], tree, {**env, "PYTHONPATH": str(tree), "VLMM_FIGURES": str(figures)}, log)
     return pd.read_csv(figures / "replicates.csv")
 
 
@@ -191,7 +191,7 @@ def old_study(commit, env, scratch, log):
 STAGES = r"""
 import hashlib, json, sys
 import numpy as np
-from vlmm import claims
+from vlmm.study import claims
 try:
     from vlmm._ties import argmax as _argmax                      # the pipeline's own tie rule, where it has one
 except ImportError:
@@ -202,10 +202,10 @@ level = claims.condition_variability(name, "calibrated") if hasattr(claims, "con
 ds, protos = claims._data(name, r, level, *(["perturb"] if len(sys.argv) > 3 else []))
 digest = lambda a: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:16]
 out = {"features": digest(np.vstack([protos.augment(s.C) for s in ds.train])),
-       "prototypes": digest(protos.vectors),
+       "prototypes": digest(protos.vectors_),
        "training tokens": digest(np.concatenate([protos.assign(protos.augment(s.C)) for s in ds.train])),
        "test tokens": digest(np.concatenate([protos.assign(protos.augment(s.C)) for s in ds.test]))}
-for variant in claims.VARIANTS:
+for variant in paper.VARIANTS:
     m = claims.structured(variant, protos, dataset=name).fit(ds.train)
     out[f"{variant}: keys"] = [k.tolist() for k in m.keys_]
     out[f"{variant}: template clusters"] = {f"{i}-{j}": [x.tolist() for x in a.members]
@@ -278,7 +278,8 @@ def fragility(scratch, before, keep_before=False):
     import numpy as np
     import pandas as pd
 
-    from vlmm import _io, claims
+    from vlmm import _io
+    from vlmm.study import claims
     log = scratch / "fragility.log"
     committed = _calibrated(pd.read_csv(ROOT / "figures" / "replicates.csv"))
     old_table = pd.read_csv(ROOT / "figures" / "fragility.csv").set_index(["dataset", "statistic"])
@@ -446,7 +447,7 @@ def measure_one(tree, name, extra, scratch, log):
     try:
         restore(tree)
         # The synthetic data, generated anew (what `make data` writes on that machine).
-        result["data_s"] = run([PYTHON, "-m", "vlmm.data", "--regenerate", "silhouette", "markers"], tree, env, log)
+        result["data_s"] = run([PYTHON, "-m", "vlmm.study.data", "--regenerate", "silhouette", "markers"], tree, env, log)
         result["data"] = {p: describe(tree, p) for p in changed_files(tree)}
         restore(tree)
         # Every figure from the committed data (what `make figures` does on a fresh clone there): -W makes

@@ -21,14 +21,15 @@ from pathlib import Path
 import pandas as pd
 
 from vlmm import _io
-from vlmm.paths import COMMITTED_FIGURES, ROOT
+from vlmm.study.paths import COMMITTED_FIGURES, ROOT
 
 README = ROOT / "README.md"
 GUIDE = ROOT / "notebooks" / "README.md"
 # The course website's pages with generated blocks (book/index.md includes the README's).
 REPORT = ROOT / "book" / "report.md"
 BENCHMARKS = ROOT / "book" / "benchmarks.md"
-DOCUMENTS = (README, GUIDE, REPORT, BENCHMARKS)
+LIBRARY = ROOT / "book" / "library.md"
+DOCUMENTS = (README, GUIDE, REPORT, BENCHMARKS, LIBRARY)
 # Each block's source, and the command that writes it.
 FILES = {
     "table": COMMITTED_FIGURES / "table_paper_vs_replication.md",
@@ -40,8 +41,9 @@ FILES = {
     "portability": ROOT / "bench" / "portability.md",
     "arm64": ROOT / "bench" / "arm64.md",
 }
-# The blocks made from the table (figures/table_paper_vs_replication.csv) rather than copied from a file.
-FROM_TABLE = ("gallery", "thumbnails", "verdicts")
+# The blocks made from the table (figures/table_paper_vs_replication.csv) rather than copied from a file,
+# and the library page's import layers (tools/imports.py, from the source itself).
+FROM_TABLE = ("gallery", "thumbnails", "verdicts", "imports")
 MADE_BY = {"table": "make figures", **{name: "make figures" for name in FROM_TABLE},
            "portability": "make portability-report", "arm64": "tools/emulated_arm64.sh"}  # the rest: make bench
 # (figure, the paper's caption, what it shows, table rows to summarise (quantity prefix), notebooks)
@@ -216,13 +218,24 @@ def verdicts(base=""):
     return "\n".join(lines) + "\n"
 
 
+def import_layers(base=""):
+    """The import graph's layers (tools/imports.py), one line each, in a code block."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("imports", Path(__file__).with_name("imports.py"))
+    imports = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(imports)
+    edges = imports.graph()
+    lines = [f"layer {k}: " + ", ".join(imports.short_name(n) for n in names) for k, names in imports.layers(edges).items()]
+    return "```\n" + "\n".join(lines) + "\n```\n"
+
+
 def block(name, base=""):
     """The generated text of one block, from its source (a missing source is an error, never an empty block).
 
     ``base`` is the path from the document holding the block to the repository's root ("" or "../").
     """
     if name in FROM_TABLE:
-        return {"gallery": gallery, "thumbnails": thumbnails, "verdicts": verdicts}[name](base)
+        return {"gallery": gallery, "thumbnails": thumbnails, "verdicts": verdicts, "imports": import_layers}[name](base)
     path = FILES[name]
     if not path.exists():
         raise _missing(name, path)

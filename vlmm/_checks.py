@@ -6,8 +6,34 @@ import numpy as np
 MODES = ("stochastic", "ml")
 
 
-class NotFittedError(ValueError, AttributeError):
-    """A model was used before ``fit`` (a ValueError and an AttributeError, as scikit-learn's)."""
+_NOT_FITTED = []
+
+
+def _not_fitted_class():
+    """vlmm.NotFittedError, made on first use: a subclass of scikit-learn's, which is imported only then."""
+    if not _NOT_FITTED:
+        from sklearn.exceptions import NotFittedError as SklearnNotFittedError
+
+        class NotFittedError(SklearnNotFittedError):
+            """A model was used before ``fit``: scikit-learn's NotFittedError (a ValueError and an AttributeError).
+
+            It is made when first raised or named (``vlmm.NotFittedError``), so that ``import vlmm`` does not pay
+            for importing scikit-learn.
+            """
+        NotFittedError.__module__ = __name__
+        _NOT_FITTED.append(NotFittedError)
+    return _NOT_FITTED[0]
+
+
+def not_fitted(message):
+    """A :class:`NotFittedError` with ``message``, to raise."""
+    return _not_fitted_class()(message)
+
+
+def __getattr__(name):
+    if name == "NotFittedError":
+        return _not_fitted_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def check_mode(mode, name="mode"):

@@ -30,20 +30,31 @@ Settings are constructor arguments; what ``fit`` learns ends in ``_``
 anew, so fitting the same object twice on the same data gives the same model.
 """
 import copy
-import json
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from . import _io
-from ._checks import (NotFittedError, check_float, check_index_array, check_int, check_mode, check_rng,
-                      check_window)
+from ._base import Estimator
+from ._checks import (
+    check_float,
+    check_index_array,
+    check_int,
+    check_mode,
+    check_rng,
+    check_window,
+)
 from .interpolation import hermite
-from .prediction import (MAX_TOKENS, Continuations, append_tokens, as_sequences, interval_tables, knot_times,
-                         online_tokens, predicted_frames)
-from .prototypes import Prototypes, collapse_repeats
-from .tuning import smallest_window
+from .prediction import (
+    MAX_TOKENS,
+    Continuations,
+    append_tokens,
+    as_sequences,
+    interval_tables,
+    knot_times,
+    online_tokens,
+    predicted_frames,
+)
+from .prototypes import Prototypes, smallest_window
 from .vlmm import VLMM
 
 FORMAT = "vlmm-behaviour-model"
@@ -96,7 +107,7 @@ def _check_rng_setting(rng):
     return int(rng)
 
 
-class BehaviourModel:
+class BehaviourModel(Estimator):
     """What every behaviour model shares (see the module docstring); not used directly.
 
     Parameters
@@ -111,7 +122,7 @@ class BehaviourModel:
         replication's rule (notebook 02): the smallest odd window of
         :data:`WINDOWS` whose trial prototypes (one k-means restart, the
         model's seed) give fewer than :data:`FLICKER_LIMIT` immediate returns
-        a→b→a (:func:`vlmm.tuning.smallest_window`); with the paper's
+        a→b→a (:func:`vlmm.prototypes.smallest_window`); with the paper's
         settings it picks 7 frames for the silhouettes and 13 for the markers,
         what every notebook uses. None is the central difference, which
         leaves 14-34% flicker on our data.
@@ -123,6 +134,13 @@ class BehaviourModel:
         ``n_prototypes``, ``lam`` and ``window`` out, or give their values).
     n_init : int
         k-means restarts for the prototypes.
+
+    Settings are stored as given and checked by :meth:`fit` (scikit-learn's
+    convention: ``get_params``, ``set_params`` and ``sklearn.base.clone``
+    work). The defaults of ``window`` (the flicker rule), and the replication's
+    values of ``n_prototypes`` and ``lam`` quoted here, come from the
+    replication's synthetic data; :func:`vlmm.tuning.grid_search` chooses
+    them on your own training sequences.
 
     Attributes (after fit)
     ----------------------
@@ -136,13 +154,23 @@ class BehaviourModel:
     _fitted_names = ("prototypes_",)
 
     def __init__(self, n_prototypes=None, lam=None, window="auto", rng=None, prototypes=None, n_init=5):
-        self.n_init = check_int(n_init, "n_init", minimum=1)
-        self.rng = _check_rng_setting(rng)
+        self.n_prototypes = n_prototypes
+        self.lam = lam
+        self.window = window
+        self.rng = rng
         self.prototypes = prototypes
+        self.n_init = n_init
+
+    def _check_params(self):
+        """The prototypes' settings, checked: (n_prototypes, lam, window) in effect."""
+        check_int(self.n_init, "n_init", minimum=1)
+        _check_rng_setting(self.rng)
+        n_prototypes, lam, window = self.n_prototypes, self.lam, self.window
+        prototypes = self.prototypes
         if prototypes is not None:
             if not isinstance(prototypes, Prototypes):
                 raise TypeError(f"prototypes must be a vlmm.Prototypes, got {type(prototypes).__name__}")
-            if prototypes.vectors is None:
+            if not prototypes.__sklearn_is_fitted__():
                 raise ValueError("prototypes are not fitted: fit them or leave prototypes out")
             if prototypes.lam is None:
                 raise ValueError("prototypes must know λ: make them with Prototypes(..., lam=...)")
@@ -152,13 +180,12 @@ class BehaviourModel:
                 if value not in (None, "auto") and value != theirs[name]:
                     raise ValueError(f"{name}={value} differs from the given prototypes' {theirs[name]}")
             n_prototypes, lam = theirs["n_prototypes"], theirs["lam"]
-            if window != "auto":  # "auto" stays the setting; window_ says what the prototypes use
+            if window != "auto":
                 window = theirs["window"]
         elif n_prototypes is None or lam is None:
             raise ValueError("give n_prototypes and lam (or fitted prototypes=)")
-        self.n_prototypes = check_int(n_prototypes, "n_prototypes", minimum=1)
-        self.lam = check_float(lam, "lam", minimum=1e-12)
-        self.window = _check_window_setting(window)
+        return (check_int(n_prototypes, "n_prototypes", minimum=1), check_float(lam, "lam", minimum=1e-12),
+                _check_window_setting(window))
 
     # ------------------------------------------------------------------ fitting
     def fit(self, sequences):
@@ -173,18 +200,18 @@ class BehaviourModel:
         -------
         self
         """
+        n_prototypes, lam, window = self._check_params()
+        self._check_structure_params()
         Cs = as_sequences(sequences)
         rng = copy.deepcopy(self.rng) if isinstance(self.rng, np.random.Generator) else \
             np.random.default_rng(self.rng)
         protos = self.prototypes
         self.__dict__.pop("window_selection_", None)
         if protos is None:
-            Cs = [self._check_length(C, f"sequences[{i}]") for i, C in enumerate(Cs)]
-            window = self.window
+            Cs = [self._check_length(C, f"sequences[{i}]", window) for i, C in enumerate(Cs)]
             if window == "auto":
-                self.window_selection_, window = self._choose_window(Cs, rng)
-            protos = Prototypes(self.n_prototypes, lam=self.lam, window=window, rng=rng, n_init=self.n_init)
-            protos.fit([protos.augment(C) for C in Cs])
+                self.window_selection_, window = self._choose_window(Cs, rng, n_prototypes, lam)
+            protos = Prototypes(n_prototypes, lam=lam, window=window, rng=rng, n_init=self.n_init).fit(Cs)
         elif Cs[0].shape[1] != protos.dim:
             raise ValueError(f"the sequences have {Cs[0].shape[1]} dimensions but the prototypes "
                              f"have {protos.dim}")
@@ -192,7 +219,10 @@ class BehaviourModel:
         self._fit_structure([self._tokens(C)[0] for C in Cs], rng, Cs)
         return self
 
-    def _choose_window(self, Cs, rng):
+    def _check_structure_params(self):
+        """Check the settings of the model built on the prototypes (each model's own)."""
+
+    def _choose_window(self, Cs, rng, n_prototypes, lam):
         """The derivative window by the flicker rule (``window="auto"``), and the table of windows tried.
 
         The trial prototypes are seeded with the model's seed (an int), or a
@@ -203,7 +233,7 @@ class BehaviourModel:
         shortest = min(C.shape[0] for C in Cs)
         windows = [w for w in WINDOWS if w <= shortest]
         seed = self.rng if isinstance(self.rng, int) else int(copy.deepcopy(rng).integers(2 ** 32))
-        table, window = smallest_window(Cs, windows, self.n_prototypes, self.lam, rng=seed, limit=FLICKER_LIMIT)
+        table, window = smallest_window(Cs, windows, n_prototypes, lam, rng=seed, limit=FLICKER_LIMIT)
         if window is None:
             window = int(table["window"][table["flicker"].idxmin()])
         return table, window
@@ -219,21 +249,20 @@ class BehaviourModel:
         # Equation 8 between every pair of prototypes, used at every knot.
         self._between = interval_tables(protos, protos.configuration[:1], protos.velocity[:1])[0]
 
-    def _check_fitted(self):
-        if not all(hasattr(self, name) for name in self._fitted_names):
-            raise NotFittedError(f"this {type(self).__name__} is not fitted yet: call fit(sequences) first")
-
     def predictable_frames(self, n_frames):
         """The frames of an ``n_frames`` sequence that can be predicted from: those with a full derivative window."""
         return np.arange(self._width - 1, n_frames)
 
     @property
     def _width(self):
-        window = self.prototypes_.window if hasattr(self, "prototypes_") else self.window
-        return 3 if window in (None, "auto") else window  # "auto" (before fit): the smallest it can choose
+        return 3 if self.prototypes_.window is None else self.prototypes_.window
 
-    def _check_length(self, C, name):
-        width = self._width
+    def _check_length(self, C, name, window=None):
+        """C, refused if shorter than a derivative window (before fit: ``window``; "auto": the smallest it can choose)."""
+        if hasattr(self, "prototypes_"):
+            width = self._width
+        else:
+            width = 3 if window in (None, "auto") else window
         if C.shape[0] < width:
             raise ValueError(f"{name} has {C.shape[0]} frames, fewer than the derivative window of {width}")
         return C
@@ -251,7 +280,7 @@ class BehaviourModel:
         return self._tokens(self.check_sequence(C))
 
     def _tokens(self, C):
-        return collapse_repeats(self.prototypes_.assign(self.prototypes_.augment(C)))
+        return self.prototypes_.tokens(C, return_frames=True)
 
     # ------------------------------------------------------------- generation
     def generate(self, n_frames, rng=None, mode="stochastic", start=None, return_knots=False):
@@ -417,20 +446,6 @@ class BehaviourModel:
                 "settings": self.settings(), "prototypes": self.prototypes_.to_dict(),
                 "fitted": self._fitted_dict()}
 
-    def save(self, path):
-        """Write the fitted model as versioned JSON (atomically)."""
-        _io.write_text(path, json.dumps(self.to_dict(), separators=(",", ":")) + "\n")
-
-    @classmethod
-    def load(cls, path):
-        """Read a model written by :meth:`save`; malformed files raise ValueError."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path} is not a behaviour model file (truncated or not JSON: {exc})") from None
-        return cls.from_dict(data, source=str(path))
-
     @classmethod
     def from_dict(cls, data, source="model data"):
         """Rebuild a model from :meth:`to_dict` output, checking it."""
@@ -467,15 +482,16 @@ class PrototypeVLMM(BehaviourModel):
         N of the VLMM (``max_memory=1, epsilon=0``: the first-order Markov model).
     epsilon : float or "auto"
         ε of equation 5 (``"auto"``: chosen by cross-validation, see :class:`~vlmm.VLMM`).
-    vlmm : VLMM, optional
-        A VLMM already fitted on prototype sequences of ``prototypes``: the
-        model is then ready without :meth:`fit` (its N and ε are the VLMM's).
 
-    Attributes (after fit, or when built from parts)
-    ------------------------------------------------
+    Attributes (after fit, or when built by :meth:`from_parts`)
+    -----------------------------------------------------------
     prototypes_ : Prototypes
     vlmm_ : VLMM
         M_p, the token-level VLMM.
+    max_memory_, epsilon_ : int, float
+        M_p's N and ε (``epsilon_`` the chosen one with ``epsilon="auto"``).
+    selection_ : pandas.DataFrame
+        Only when ε was chosen: M_p's cross-validation table (:class:`vlmm.VLMM`).
 
     Examples
     --------
@@ -491,39 +507,55 @@ class PrototypeVLMM(BehaviourModel):
     _setting_names = BehaviourModel._setting_names + ("max_memory", "epsilon")
 
     def __init__(self, n_prototypes=None, lam=None, window="auto", max_memory=5, epsilon=1e-4, rng=None,
-                 prototypes=None, vlmm=None, n_init=5):
+                 prototypes=None, n_init=5):
         super().__init__(n_prototypes, lam, window, rng, prototypes, n_init)
-        self.vlmm = vlmm
-        if vlmm is not None:
-            if prototypes is None:
-                raise ValueError("a fitted vlmm needs the prototypes its symbols index: give prototypes=")
-            if not isinstance(vlmm, VLMM):
-                raise TypeError(f"vlmm must be a vlmm.VLMM, got {type(vlmm).__name__}")
-            vlmm.states  # noqa: B018  (raises NotFittedError for an unfitted VLMM)
-            if vlmm.n_symbols > prototypes.n_prototypes:
-                raise ValueError(f"the VLMM has {vlmm.n_symbols} symbols but there are only "
-                                 f"{prototypes.n_prototypes} prototypes")
-            max_memory, epsilon = vlmm.max_memory, vlmm.epsilon_
-            self._set_prototypes(prototypes)
-            self.vlmm_ = vlmm
-        VLMM(max_memory, epsilon)  # checks both, as the token-level model will
-        self.max_memory, self.epsilon = max_memory, epsilon
+        self.max_memory = max_memory
+        self.epsilon = epsilon
 
-    def __repr__(self):
-        fitted = f", n_states={self.vlmm_.n_states}" if hasattr(self, "vlmm_") else ""
-        return (f"PrototypeVLMM(n_prototypes={self.n_prototypes}, lam={self.lam:g}, "
-                f"max_memory={self.max_memory}, epsilon={self.epsilon!r}{fitted})")
+    def _check_structure_params(self):
+        VLMM(self.max_memory, self.epsilon)._check_params()  # as the token-level model will
 
-    def fit(self, sequences):
-        if self.vlmm is not None:
-            raise ValueError("this PrototypeVLMM was built from a fitted VLMM and needs no fit; "
-                             "to train one, leave vlmm= out")
-        return super().fit(sequences)
+    @classmethod
+    def from_parts(cls, prototypes, vlmm, **settings):
+        """A model ready to use, from fitted prototypes and a VLMM fitted on their prototype sequences.
 
-    fit.__doc__ = BehaviourModel.fit.__doc__
+        Parameters
+        ----------
+        prototypes : Prototypes
+            Fitted, knowing λ.
+        vlmm : VLMM
+            Fitted on token sequences of ``prototypes`` (its symbols index them).
+        **settings
+            Other settings of the model (``rng``, ``n_init``); ``max_memory``
+            and ``epsilon`` are the VLMM's. Calling :meth:`fit` on the result
+            refits M_p on new data with these settings and prototypes.
+
+        Returns
+        -------
+        PrototypeVLMM
+        """
+        if not isinstance(vlmm, VLMM):
+            raise TypeError(f"vlmm must be a vlmm.VLMM, got {type(vlmm).__name__}")
+        vlmm._check_fitted()
+        model = cls(prototypes=prototypes, max_memory=vlmm.max_memory, epsilon=vlmm.epsilon, **settings)
+        model._check_params()
+        model._check_structure_params()
+        if vlmm.n_symbols_ > prototypes.n_prototypes:
+            raise ValueError(f"the VLMM has {vlmm.n_symbols_} symbols but there are only "
+                             f"{prototypes.n_prototypes} prototypes")
+        model._set_prototypes(prototypes)
+        model._set_vlmm(vlmm)
+        return model
 
     def _fit_structure(self, tokens, rng, sequences):
-        self.vlmm_ = VLMM(self.max_memory, self.epsilon).fit(tokens, n_symbols=self.prototypes_.n_prototypes)
+        self._set_vlmm(VLMM(self.max_memory, self.epsilon).fit(tokens, n_symbols=self.prototypes_.n_prototypes))
+
+    def _set_vlmm(self, vlmm):
+        self.vlmm_ = vlmm
+        self.max_memory_, self.epsilon_ = vlmm.max_memory_, vlmm.epsilon_
+        self.__dict__.pop("selection_", None)
+        if hasattr(vlmm, "selection_"):
+            self.selection_ = vlmm.selection_
 
     # The three hooks of BehaviourModel: the chain state is the VLMM state.
     def _begin(self, rng, mode, start):
@@ -536,7 +568,7 @@ class PrototypeVLMM(BehaviourModel):
             return self.vlmm_.sample_start(1, rng, mode)
         if isinstance(start, (tuple, list)):
             return [self.vlmm_.state_index(start)]
-        return check_index_array([start], "start", self.vlmm_.n_states)
+        return check_index_array([start], "start", self.vlmm_.n_states_)
 
     def _start(self, online, frames, n_samples, rng, mode):
         state = self.online_states(online)
@@ -569,4 +601,4 @@ class PrototypeVLMM(BehaviourModel):
     def _restore(cls, settings, prototypes, fitted):
         vlmm = VLMM.from_dict(fitted["vlmm"])
         settings = {k: v for k, v in settings.items() if k not in ("max_memory", "epsilon")}
-        return cls(prototypes=prototypes, vlmm=vlmm, **settings)
+        return cls.from_parts(prototypes, vlmm, **settings)

@@ -14,7 +14,6 @@ once.
 import numpy as np
 
 from . import _ties
-from ._checks import check_array
 
 
 def _column(prev, cost):
@@ -29,37 +28,6 @@ def _column(prev, cost):
     np.minimum(a[..., 1:], prev[..., :-1], out=a[..., 1:])
     S_before = np.concatenate([np.zeros(S.shape[:-1] + (1,)), S[..., :-1]], axis=-1)
     return S + np.minimum.accumulate(a - S_before, axis=-1)
-
-
-def dtw(a, b, table=None):
-    """DTW cost of aligning two sequences, the whole of each.
-
-    Parameters
-    ----------
-    a, b : array_like
-        Either sequences of vectors, shape (n, D) and (m, D) (Euclidean local
-        cost), or sequences of indices into ``table``.
-    table : ndarray, shape (K, K), optional
-        Local cost between symbols i and j.
-
-    Returns
-    -------
-    float
-
-    Examples
-    --------
-    >>> dtw([[0.0], [1.0], [2.0]], [[0.0], [2.0]])
-    1.0
-    """
-    if table is None:
-        a, b = check_array(a, "a", ndim=2), check_array(b, "b", ndim=2)
-        cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
-    else:
-        cost = np.asarray(table)[np.asarray(a)[:, None], np.asarray(b)[None, :]]
-    col = None
-    for j in range(cost.shape[1]):
-        col = _column(col, cost[:, j])
-    return float(col[-1])
 
 
 def pairwise(sequences, table):

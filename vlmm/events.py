@@ -9,12 +9,12 @@ and sets beside it the baseline a clinician would use: constant cadence
 (:func:`constant_cadence`). Every method is scored on the same frames
 (:func:`strike_errors`, and by lead time :func:`error_by_lead`); which model
 and which baseline face each other is decided on the training part
-(:func:`choose_on_validation`), and the pair is compared over test strikes
-(:func:`strike_comparison`).
+(:func:`choose_on_validation`); the study compares the pair over test strikes
+(:func:`vlmm.study.uncertainty.strike_comparison`).
 
 The detector looks for one simple pattern per foot: an extremum of one
 coordinate of one marker in object-centred coordinates (the performer faces
-+y, z is up: :func:`vlmm.data.motion.object_centred`), such as the heel's
++y, z is up: :func:`vlmm.motion.object_centred`), such as the heel's
 most forward position relative to the pelvis (Zeni, Richards and Higginson,
 Gait & Posture 27, 2008). Which pattern, how wide its window, and its lag
 behind the labelled strike are learned from the training frames.
@@ -39,14 +39,13 @@ from typing import NamedTuple
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
-from ._checks import NotFittedError, check_array, check_float, check_index_array, check_int
+from ._checks import check_array, check_float, check_index_array, check_int, not_fitted
 from .prediction import Continuations, predicted_frames
 from .tuning import holdout
-from .uncertainty import cluster_difference
 
 STRIKE = "Foot Strike"
 SIDES = ("Left", "Right")
-# Axes of object-centred coordinates (vlmm.data.motion.object_centred): facing +y, z up.
+# Axes of object-centred coordinates (vlmm.motion.object_centred): facing +y, z up.
 AXES = {"forward": 1, "up": 2}
 # Patterns tried, as (marker without its side prefix, axis, extremum): the
 # heel most forward (Zeni et al.), the heel or toe lowest, the ankle most forward.
@@ -64,7 +63,7 @@ def labelled_strikes(events):
 
     Parameters
     ----------
-    events : ndarray of :data:`vlmm.data.motion.EVENT_DTYPE`
+    events : ndarray of :data:`vlmm.motion.EVENT_DTYPE`
         Needs fields ``label``, ``context`` and ``frame``.
 
     Returns
@@ -265,7 +264,7 @@ class StrikeDetector:
     def check_fitted(self):
         """Raise NotFittedError unless :meth:`fit` has run."""
         if not hasattr(self, "pattern_"):
-            raise NotFittedError("this StrikeDetector is not fitted yet: call fit(sequences, events) first")
+            raise not_fitted("this StrikeDetector is not fitted yet: call fit(sequences, events) first")
 
     # ---------------------------------------------------------------- detection
     def signal(self, C):
@@ -587,7 +586,7 @@ def events_in(events, start, stop, fps):
 
     Parameters
     ----------
-    events : ndarray of :data:`vlmm.data.motion.EVENT_DTYPE`
+    events : ndarray of :data:`vlmm.motion.EVENT_DTYPE`
     start, stop : int
     fps : float
         To shift the ``time`` field by the same amount.
@@ -604,7 +603,7 @@ def events_in(events, start, stop, fps):
     return e
 
 
-def next_strike_predictions(models, detector, C, events, steps, horizon, n_samples=20, seed=0):
+def next_strike_predictions(models, detector, C, events, steps, horizon, n_samples=20, rng=0):
     """Every method's time to the next foot strike from every predictable frame of one sequence.
 
     The methods: each behaviour model of ``models`` (:func:`predict_next_strike`,
@@ -622,14 +621,14 @@ def next_strike_predictions(models, detector, C, events, steps, horizon, n_sampl
     detector : StrikeDetector
         Fitted.
     C : ndarray, shape (n_frames, d)
-    events : ndarray of :data:`vlmm.data.motion.EVENT_DTYPE`
+    events : ndarray of :data:`vlmm.motion.EVENT_DTYPE`
         The sequence's labelled events (the truth).
     steps : dict
         :func:`step_times` of the training events.
     horizon, n_samples : int
         As for :func:`predict_next_strike`.
-    seed : int
-        Of every model's continuations.
+    rng : int
+        Seed of every model's continuations: each model's draws start from it (common random numbers).
 
     Returns
     -------
@@ -650,7 +649,7 @@ def next_strike_predictions(models, detector, C, events, steps, horizon, n_sampl
     truth = frames_to_next(labelled, frames)
     frames, truth = frames[np.isfinite(truth)], truth[np.isfinite(truth)]
     predicted = {label: predict_next_strike(m, detector, C, frames, horizon=horizon, n_samples=n_samples,
-                                            rng=np.random.default_rng(check_int(seed, "seed", minimum=0)))[0]
+                                            rng=np.random.default_rng(check_int(rng, "rng", minimum=0)))[0]
                  for label, m in models.items()}
     predicted[CADENCE[0]] = constant_cadence(labelled, frames, steps)
     predicted[CADENCE[1]] = constant_cadence(
@@ -680,7 +679,7 @@ class Choice(NamedTuple):
     frames: range
 
 
-def choose_on_validation(candidates, detector, sequence, horizon, n_samples=20, seed=0, fraction=0.7):
+def choose_on_validation(candidates, detector, sequence, horizon, n_samples=20, rng=0, fraction=0.7):
     """Choose the behaviour model and the constant-cadence baseline that predict the next foot strike best,
     on training data only.
 
@@ -702,14 +701,14 @@ def choose_on_validation(candidates, detector, sequence, horizon, n_samples=20, 
     detector : StrikeDetector
         Unfitted (e.g. ``StrikeDetector(datasets.GAIT_MARKERS)``); fitted
         here on the fitting part's labelled strikes.
-    sequence : vlmm.data.datasets.Sequence
+    sequence : vlmm.study.data.datasets.Sequence
         The training part: ``C``, ``fps`` and labelled foot strikes in
         ``extra["events"]`` (fields ``label``, ``context``, ``frame``), both
         feet at least twice in the fitting part.
     horizon, n_samples : int
         As for :func:`predict_next_strike`.
-    seed : int
-        Of every model's continuations (:func:`next_strike_predictions`).
+    rng : int
+        Seed of every model's continuations (:func:`next_strike_predictions`).
     fraction : float
         Share of the sequence that fits.
 
@@ -729,7 +728,7 @@ def choose_on_validation(candidates, detector, sequence, horizon, n_samples=20, 
     detector = detector.fit(fit, [fit_events])
     frames, truth, predicted = next_strike_predictions(models, detector, validate[0], val_events,
                                                        step_times(fit_events), horizon=horizon,
-                                                       n_samples=n_samples, seed=seed)
+                                                       n_samples=n_samples, rng=rng)
     del predicted[FLOOR]
     table = strike_errors(predicted, truth, frames, sequence.fps)
     ranked = table.sort_values("mae_ms", kind="stable").method
@@ -782,49 +781,3 @@ def error_by_lead(predictions, truth, bins, fps):
         lead, observed=False).mean() for method, p in predictions.items()}, dtype=float)
     table.index = [f"{a * t_ms:.0f}-{b * t_ms:.0f}" for a, b in zip(bins[:-1], bins[1:])]
     return table
-
-
-def strike_comparison(predictions, truth, frames, model, baseline, fps, dataset="gait", n_boot=10000, rng=None):
-    """One method against another on the next foot strike, paired over strikes: a row of a comparison table.
-
-    Both are scored on the frames common to every method of
-    ``predictions`` (:func:`common_frames`, as :func:`strike_errors`
-    scores them), and the difference in mean absolute error, ``model``
-    minus ``baseline``, gets its interval from a bootstrap over the strikes
-    predicted, each with all its frames
-    (:func:`vlmm.uncertainty.cluster_difference`).
-
-    Parameters
-    ----------
-    predictions : dict
-        Method name to predicted frames to the next strike, shape (n,).
-    truth, frames : ndarray, shape (n,)
-        As for :func:`strike_errors`.
-    model, baseline : str
-        Keys of ``predictions``.
-    fps : float
-    dataset : str
-    n_boot : int
-    rng : numpy.random.Generator, int or None
-
-    Returns
-    -------
-    dict
-        The fields of :data:`vlmm.uncertainty.COMPARISON_COLUMNS`, with
-        ``comparison="foot_strike"``: ``value`` the difference in
-        milliseconds, ``low, high`` its interval, ``closer, farther`` the
-        strikes ``model`` predicts with a lower, higher mean error, of
-        ``n_events``; the Monte Carlo fields NaN.
-    """
-    for method in (model, baseline):
-        if method not in predictions:
-            raise ValueError(f"{method!r} is not among the methods {list(predictions)}")
-    truth, frames = np.asarray(truth, float), np.asarray(frames, float)
-    t_ms = 1000 / check_float(fps, "fps", minimum=1e-9)
-    ok = common_frames(predictions, truth)
-    a, b = (np.abs(np.asarray(predictions[m], float)[ok] - truth[ok]) * t_ms for m in (model, baseline))
-    paired = cluster_difference(a, b, frames[ok] + truth[ok], n_boot=n_boot, rng=rng)
-    return dict(dataset=dataset, comparison="foot_strike", model=model, baseline=baseline,
-                value=paired["difference"], low=paired["low"], high=paired["high"], mc_low=np.nan,
-                mc_high=np.nan, n_runs=np.nan, closer=paired["closer"], farther=paired["farther"],
-                n_events=paired["n_events"], identical=False, same_share=np.nan)

@@ -35,7 +35,6 @@ from scipy.spatial.distance import cdist
 from ._checks import check_array, check_int, check_mode, check_rng
 from .configuration import online_derivative
 from .interpolation import MAX_INTERVAL, MIN_INTERVAL
-from .prototypes import collapse_repeats
 
 # Tokens per chain at most: a chain still short of its horizon has no prediction beyond.
 MAX_TOKENS = 1024
@@ -117,7 +116,7 @@ class OnlineTokens:
 
 def online_tokens(prototypes, C):
     """The prototype sequence as known at each frame, from C[:t + 1] only (:class:`OnlineTokens`)."""
-    tokens, starts = collapse_repeats(prototypes.assign(prototypes.augment(C)))
+    tokens, starts = prototypes.tokens(C, return_frames=True)
     E = online_derivative(C, prototypes.window)  # (n, h + 1, d)
     n, h1, d = E.shape
     valid = np.isfinite(E[:, -1, 0])
@@ -409,7 +408,7 @@ def frame_errors(model, sequences, horizon, n_samples=20, rng=None, mode="stocha
     """Every continuation's errors and the frame it starts from: :func:`predictor_error` before pooling.
 
     :func:`predictor_error` is ``frame_errors(...).result()``; keeping the
-    errors per frame lets :mod:`vlmm.uncertainty` resample the test frames.
+    errors per frame lets :mod:`vlmm.study.uncertainty` resample the test frames.
 
     Parameters
     ----------

@@ -26,7 +26,7 @@ gives it the highest likelihood (:class:`MovementModels`):
   equation 13 (with the likelihood of equation 14) among the templates
   leaving the last key seen (:meth:`vlmm.StructuredModel.beliefs`), each
   template labelled by the movement most frames of its training instances
-  perform (:func:`vlmm.evaluation.template_labels`); undecided before the
+  perform (:func:`vlmm.study.evaluation.template_labels`); undecided before the
   first key (:func:`structured_online`);
 * **prototype VLMM**: the movement whose VLMM gives the last W settled tokens
   the highest likelihood, Σ log2 P(x_i | everything observed before x_i), as
@@ -39,15 +39,15 @@ label stays correct to the end of the block (stable recognition; naming the
 new movement once, by chance or by anticipation, does not count).
 :func:`anticipations` measures the opposite: how long before a change a
 recogniser already names the movement that comes next.
-:func:`verdicts` calls the results by rules written down with this module,
-before the numbers were seen.
+The replication's rules for these results, written down before the numbers
+were seen, are the study's (:func:`vlmm.study.comparison.recognition_verdicts`).
 
 **Ceilings.** When every classifier compared names every held-out segment,
 the data cannot rank them. The comparison with the baselines is therefore
 judged on the hardest offline task, declared before it was run: the first
 :data:`PREFIX_S` seconds of every held-out repetition (``by="prefix"``),
 what a recogniser knows half a second into a movement; paired over the same
-segments with an exact sign test (:func:`vlmm.uncertainty.sign_test`), and
+segments with an exact sign test, and
 called "inconclusive (ceiling)" if all of them are at 1 there too.
 """
 from dataclasses import dataclass
@@ -55,12 +55,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _ties
-from ._checks import NotFittedError, check_array, check_float, check_int, check_symbols
+from ._checks import check_array, check_float, check_int, check_symbols, not_fitted
 from .behaviour import PrototypeVLMM
-from .data.datasets import Sequence
-from .data.routine import label_runs
 from .prediction import online_tokens
-from .uncertainty import sign_test
+from .sequences import Sequence, runs
 
 BY = ("block", "repetition", "window", "prefix")
 #: Seconds of the start of each repetition classified in the ``"prefix"`` mode.
@@ -120,7 +118,7 @@ def segments(sequences, by="block", seconds=1.0):
         per_rep = by in ("repetition", "prefix")
         key = np.char.add(s.labels.astype(str), np.char.mod("/%d", s.rep)) if per_rep else s.labels
         n = max(round(check_float(seconds, "seconds", minimum=1e-9) * s.fps), 1)
-        for a, b in zip(*label_runs(key)):
+        for a, b in zip(*runs(key)):
             if by == "window":
                 out.extend(Segment(str(s.labels[a]), i, int(w), int(w + n)) for w in range(a, b - n + 1, n))
             elif by == "prefix":
@@ -153,17 +151,16 @@ def training_folds(sequences, n_folds=2):
         fold = []
         for s in sequences:
             f = np.empty(len(s), dtype=np.int64)
-            for a, b in zip(*label_runs(s.labels)):
+            for a, b in zip(*runs(s.labels)):
                 for k, part in enumerate(np.array_split(np.arange(a, b), n_folds)):
                     f[part] = k
             fold.append(f)
 
-    def runs(s, mask):
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-        return [Sequence(s.C[a:b], s.labels[a:b], s.rep[a:b], s.fps) for a, b in zip(edges[::2], edges[1::2])]
+    def pieces(s, mask):
+        return [Sequence(s.C[a:b], s.labels[a:b], s.rep[a:b], s.fps) for a, b in zip(*runs(mask)) if mask[a]]
 
-    return [([r for s, f in zip(sequences, fold) for r in runs(s, f != k)],
-             [r for s, f in zip(sequences, fold) for r in runs(s, f == k)]) for k in range(n_folds)]
+    return [([r for s, f in zip(sequences, fold) for r in pieces(s, f != k)],
+             [r for s, f in zip(sequences, fold) for r in pieces(s, f == k)]) for k in range(n_folds)]
 
 
 # ----------------------------------------------------------------- models
@@ -181,7 +178,7 @@ def token_log_probs(vlmm, tokens):
     ndarray, shape (n,)
         Their mean is ``-vlmm.log_loss(tokens)``.
     """
-    return vlmm.log_probs(check_symbols(tokens, "tokens", vlmm.n_symbols))
+    return vlmm.log_probs(check_symbols(tokens, "tokens", vlmm.n_symbols_))
 
 
 class Features:
@@ -228,22 +225,22 @@ class GaussianHMMModel:
         Fitted.
     n_iter : int
         EM iterations at most.
-    seed : int
+    rng : int
         hmmlearn's ``random_state`` (its k-means initialisation).
     """
 
-    def __init__(self, n_states, features, n_iter=25, seed=0):
+    def __init__(self, n_states, features, n_iter=25, rng=0):
         self.n_states = check_int(n_states, "n_states", minimum=1)
         self.features = features
         self.n_iter = check_int(n_iter, "n_iter", minimum=1)
-        self.seed = check_int(seed, "seed", minimum=0)
+        self.rng = check_int(rng, "rng", minimum=0)
 
     def fit(self, sequences):
         """Fit by EM on a list of (n_frames, d) arrays (one movement's segments)."""
         from hmmlearn.hmm import GaussianHMM
         X = [self.features.transform(C) for C in sequences]
         self.hmm_ = GaussianHMM(self.n_states, covariance_type="diag", n_iter=self.n_iter,
-                                random_state=self.seed, startprob_prior=1.01, transmat_prior=1.01,
+                                random_state=self.rng, startprob_prior=1.01, transmat_prior=1.01,
                                 means_weight=1e-2)
         self.hmm_.fit(np.vstack(X), [len(x) for x in X])
         return self
@@ -287,7 +284,8 @@ class MovementModels:
 
     Examples
     --------
-    >>> from vlmm import PrototypeVLMM, datasets, experiments       # doctest: +SKIP
+    >>> from vlmm import PrototypeVLMM                              # doctest: +SKIP
+    >>> from vlmm.study import datasets, experiments                # doctest: +SKIP
     >>> ds = datasets.load("silhouette"); protos = experiments.prototypes_for(ds)   # doctest: +SKIP
     >>> make = lambda label: PrototypeVLMM(prototypes=protos, max_memory=5)   # doctest: +SKIP
     >>> mm = MovementModels(make).fit(ds.train)                     # doctest: +SKIP
@@ -312,7 +310,7 @@ class MovementModels:
 
     def _check_fitted(self):
         if not hasattr(self, "models_"):
-            raise NotFittedError("these MovementModels are not fitted yet: call fit(sequences) first")
+            raise not_fitted("these MovementModels are not fitted yet: call fit(sequences) first")
 
     def log_likelihoods(self, C):
         """:func:`log_likelihood` of C under every movement's model, shape (n_movements,)."""
@@ -377,7 +375,7 @@ class MovementModels:
         if not all(isinstance(m, PrototypeVLMM) for m in models):
             raise TypeError("online scores need a PrototypeVLMM per movement")
         protos = models[0].prototypes_
-        if any(not np.array_equal(m.prototypes_.vectors, protos.vectors) for m in models):
+        if any(not np.array_equal(m.prototypes_.vectors_, protos.vectors_) for m in models):
             raise ValueError("online scores need every movement's VLMM on the same prototypes")
         C = models[0].check_sequence(C)
         online = online_tokens(protos, C)
@@ -431,7 +429,7 @@ def choose_window(make, sequences, windows=(4, 8, 16, 32), n_folds=2):
     return table, int(table["window"].iloc[int(np.argmax(table["accuracy"].to_numpy()))])
 
 
-def choose_hmm_states(features, sequences, candidates=(1, 2, 4, 8), n_folds=2, n_iter=25, seed=0):
+def choose_hmm_states(features, sequences, candidates=(1, 2, 4, 8), n_folds=2, n_iter=25, rng=0):
     """The number of HMM states of each movement, by held-out log-likelihood within the training data.
 
     Parameters
@@ -441,7 +439,7 @@ def choose_hmm_states(features, sequences, candidates=(1, 2, 4, 8), n_folds=2, n
     sequences : list of Sequence
         Labelled training sequences, split by :func:`training_folds`.
     candidates : sequence of int
-    n_folds, n_iter, seed
+    n_folds, n_iter, rng
         Folds; EM iterations and seed of :class:`GaussianHMMModel`.
 
     Returns
@@ -455,7 +453,7 @@ def choose_hmm_states(features, sequences, candidates=(1, 2, 4, 8), n_folds=2, n
     total = {}
     for fit, held in training_folds(sequences, n_folds):
         for k in candidates:
-            mm = MovementModels(lambda label, k=k: GaussianHMMModel(k, features, n_iter, seed)).fit(fit)
+            mm = MovementModels(lambda label, k=k: GaussianHMMModel(k, features, n_iter, rng)).fit(fit)
             for seg in segments(held, "block"):
                 X = features.transform(held[seg.sequence].C[seg.start:seg.stop])
                 ll, n = total.get((seg.label, k), (0.0, 0))
@@ -474,7 +472,7 @@ def structured_online(model, template_labels, C):
     model : StructuredModel
         Fitted.
     template_labels : dict of (i, j) to list of str
-        :func:`vlmm.evaluation.template_labels` of the model on its training sequences.
+        :func:`vlmm.study.evaluation.template_labels` of the model on its training sequences.
     C : ndarray, shape (n_frames, d)
 
     Returns
@@ -550,7 +548,7 @@ def recognition_delays(predicted, labels, fps, stable=True):
     """
     predicted, labels = _check_online(predicted, labels, fps)
     out = []
-    for a, b in zip(*[e[1:] for e in label_runs(labels)]):
+    for a, b in zip(*[e[1:] for e in runs(labels)]):
         right = predicted[a:b] == labels[a]
         if stable:
             wrong = np.flatnonzero(~right)
@@ -584,7 +582,7 @@ def anticipations(predicted, labels, fps):
     array([1., 0.])
     """
     predicted, labels = _check_online(predicted, labels, fps)
-    starts, ends = label_runs(labels)
+    starts, ends = runs(labels)
     return np.array([(b - _anticipation_start(predicted, labels, a, b)) / fps
                      for a, b in zip(starts[:-1], ends[:-1])], dtype=float)
 
@@ -647,95 +645,3 @@ def paired_counts(a, b):
     right_a = (a.label == a.predicted).to_numpy()
     right_b = (b.label == b.predicted).to_numpy()
     return int(np.sum(right_a & ~right_b)), int(np.sum(right_b & ~right_a))
-
-
-OFFLINE_LEVEL = 0.9
-ONLINE_LEVEL = 0.8
-SIGNIFICANCE = 0.05
-#: The rules for the paper-versus-replication table's "beyond the paper" rows.
-#: The offline and online rules were fixed with this module before the numbers
-#: were seen; the comparison with the baselines was first judged on whole
-#: repetitions, where every classifier was at the ceiling (a tie that said
-#: nothing), and was then moved, before it was run, to the prefixes.
-RULES = {
-    "recognition_offline": f"the prototype VLMM (N = 5) names the movement of at least {OFFLINE_LEVEL:.0%} of "
-                           f"held-out repetitions, and of their first {PREFIX_S:g} s, on every data set",
-    "recognition_vs_baselines": f"on the first {PREFIX_S:g} s of held-out repetitions the prototype VLMM (N = 5) "
-                                "names more segments correctly than the first-order model and than the HMM, on "
-                                "every data set, each by an exact one-sided sign test over the segments only one "
-                                f"of the two names (p < {SIGNIFICANCE:g}); fails if a baseline is better by the "
-                                "same test; inconclusive otherwise, and inconclusive (ceiling) where all three "
-                                "name every segment on every data set",
-    "recognition_online": f"the structured model's template posterior and the VLMM's recent likelihood each "
-                          f"name the movement at {ONLINE_LEVEL:.0%} or more of the test frames on every data set",
-}
-
-
-def _versus(acc_v, acc_b, vlmm_only, baseline_only):
-    """One baseline on one data set: "ceiling", "better", "worse" or "unclear" (for the VLMM)."""
-    if acc_v == 1.0 and acc_b == 1.0:
-        return "ceiling"
-    if vlmm_only > baseline_only and sign_test(vlmm_only, baseline_only, "greater") < SIGNIFICANCE:
-        return "better"
-    if baseline_only > vlmm_only and sign_test(baseline_only, vlmm_only, "greater") < SIGNIFICANCE:
-        return "worse"
-    return "unclear"
-
-
-def verdicts(table):
-    """The recognition rules (:data:`RULES`) called on ``figures/fig12_recognition.csv``.
-
-    Parameters
-    ----------
-    table : pandas.DataFrame
-        Columns ``dataset, method, mode, accuracy, n`` with the method names
-        of :data:`METHODS` and the modes of :data:`MODES`, and for the
-        prefix rows of the baselines ``vlmm_only`` and ``method_only``
-        (:func:`paired_counts` against the VLMM, N = 5).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``rule, text, values, verdict`` ("holds", "fails", "inconclusive" or
-        "inconclusive (ceiling)"); ``values`` quotes the accuracies (and
-        counts) the verdict rests on.
-    """
-    import pandas as pd
-    missing = {"dataset", "method", "mode", "accuracy", "n", "vlmm_only", "method_only"} - set(table.columns)
-    if missing:
-        raise ValueError(f"table lacks columns {sorted(missing)}")
-
-    def row(dataset, method, mode):
-        rows = table[(table.dataset == dataset) & (table.method == METHODS[method]) & (table["mode"] == MODES[mode])]
-        if len(rows) != 1:
-            raise ValueError(f"table needs one row for {dataset}, {METHODS[method]}, {MODES[mode]}; got {len(rows)}")
-        return rows.iloc[0]
-
-    def acc(dataset, method, mode):
-        return float(row(dataset, method, mode).accuracy)
-
-    names = list(dict.fromkeys(table.dataset))
-    rows = []
-    vals = {d: (acc(d, "vlmm", "repetition"), acc(d, "vlmm", "prefix")) for d in names}
-    ok = all(min(v) >= OFFLINE_LEVEL for v in vals.values())
-    rows.append(("recognition_offline", "holds" if ok else "fails",
-                 "; ".join(f"{d} repetitions {r:.3f}, first {PREFIX_S:g} s {p:.3f}" for d, (r, p) in vals.items())))
-    status, quotes = [], []
-    for d in names:
-        v = acc(d, "vlmm", "prefix")
-        parts = [f"VLMM {v:.3f}"]
-        for key, name in (("first", "first order"), ("hmm", "HMM")):
-            r = row(d, key, "prefix")
-            a, b = int(r.vlmm_only), int(r.method_only)
-            status.append(_versus(v, float(r.accuracy), a, b))
-            p = sign_test(a, b, "greater") if a >= b else sign_test(b, a, "greater")
-            parts.append(f"{name} {float(r.accuracy):.3f} ({a}:{b}, p = {p:.2f})")
-        quotes.append(f"{d} first {PREFIX_S:g} s: " + ", ".join(parts))
-    verdict = ("inconclusive (ceiling)" if all(s == "ceiling" for s in status) else "fails" if "worse" in status
-               else "holds" if all(s == "better" for s in status) else "inconclusive")
-    rows.append(("recognition_vs_baselines", verdict,
-                 "; ".join(quotes) + " (a:b: segments only the VLMM, only the baseline names)"))
-    on = {d: (acc(d, "structured", "online"), acc(d, "window", "online")) for d in names}
-    rows.append(("recognition_online", "holds" if all(min(v) >= ONLINE_LEVEL for v in on.values()) else "fails",
-                 "; ".join(f"{d} structured {s:.3f}, VLMM window {w:.3f}" for d, (s, w) in on.items())))
-    return pd.DataFrame([dict(rule=r, text=RULES[r], values=v, verdict=verdict) for r, verdict, v in rows])

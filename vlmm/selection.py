@@ -46,6 +46,7 @@ import numpy as np
 
 from ._checks import check_float, check_int
 from .counting import count_levels, delta_h, extension_bound
+from .sequences import runs
 
 #: The default grid: decades and half-decades from 1e-6 to 1e-2 nats.
 EPSILONS = (1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2)
@@ -132,35 +133,6 @@ def fold_ranges(lengths, cv):
 
     cuts = [total * f // cv for f in range(cv + 1)]
     return [(buffer_index(cuts[f]), buffer_index(cuts[f + 1] - 1) + 1) for f in range(cv)]
-
-
-def fold_sequences(seqs, cv):
-    """The training and held-out pieces of each fold, as separate sequences.
-
-    Parameters
-    ----------
-    seqs : list of array_like of int
-        The sequences.
-    cv : int
-        The number of folds (see the module docstring for how they are cut).
-
-    Returns
-    -------
-    list of (list of ndarray, list of ndarray)
-        For each fold, (training pieces, held-out pieces).
-    """
-    seqs = [np.asarray(s) for s in seqs]
-    lengths = [s.size for s in seqs]
-    first = np.concatenate([[0], np.cumsum(np.asarray(lengths) + 1)[:-1]]) + 1
-    out = []
-    for s, e in fold_ranges(lengths, cv):
-        train, test = [], []
-        for seq, b in zip(seqs, first):
-            lo, hi = np.clip([s - b, e - b], 0, seq.size)
-            test += [seq[lo:hi]] if hi > lo else []
-            train += [piece for piece in (seq[:lo], seq[hi:]) if piece.size]
-        out.append((train, test))
-    return out
 
 
 # -------------------------------------------------------------- fold counting
@@ -293,8 +265,8 @@ def _subtree_max(levels, max_memory):
         child = np.full(score[n].size, -np.inf)
         par = levels[n + 1]["parent"]
         if par.size:
-            runs = np.flatnonzero(np.concatenate([[True], par[1:] != par[:-1]]))
-            child[par[runs]] = np.maximum.reduceat(best[n + 1], runs)
+            first, _ = runs(par, "parents")
+            child[par[first]] = np.maximum.reduceat(best[n + 1], first)
         below[n] = child
         best[n] = np.maximum(score[n], child)
     return best, below

@@ -40,6 +40,7 @@ from .behaviour import BehaviourModel
 from .dtw import OpenEndDTW, pairwise
 from .prediction import join_rows, online_tokens
 from .prototypes import collapse_repeats
+from .sequences import runs
 from .vlmm import VLMM
 
 # Keys M_k generates per chain in one round of generation or prediction; a
@@ -439,13 +440,28 @@ class StructuredModel(BehaviourModel):
     key_sequences_ : list of ndarray of int
         The training key sequences M_k was fitted on.
     n_templates_ : int
-    max_memory_ : int
-        N of M_k (the chosen one with ``max_memory="auto"``).
+    max_memory_, epsilon_ : int, float
+        N and ε of M_k (N the chosen one with ``max_memory="auto"``).
+    selection_ : pandas.DataFrame
+        Only with ``max_memory="auto"``: M_k's cross-validation table
+        (:class:`vlmm.VLMM`; ``bits_per_symbol`` is held-out bits per key).
     memory_selection_ : pandas.DataFrame or None
-        With ``max_memory="auto"``: N against held-out bits per key.
+        Deprecated (kept for one release): ``selection_`` as N against
+        ``bits_per_key``, or None.
     """
 
     _fitted_names = ("prototypes_", "key_model_")
+
+    @property
+    def memory_selection_(self):
+        import warnings
+        warnings.warn("StructuredModel.memory_selection_ is deprecated and will be removed in vlmm 0.4; use "
+                      "selection_", FutureWarning, stacklevel=2)
+        self._check_fitted()
+        if not hasattr(self, "selection_"):
+            return None
+        table = self.selection_.rename(columns={"max_memory": "N", "bits_per_symbol": "bits_per_key"})
+        return table[["N", "bits_per_key"]].reset_index(drop=True)
     _setting_names = BehaviourModel._setting_names + (
         "max_memory", "epsilon", "key_speed", "key_merge", "cluster_threshold", "theta", "likelihood",
         "temperature", "current_template", "keys", "key_prior", "pause_merge", "min_pauses")
@@ -455,31 +471,33 @@ class StructuredModel(BehaviourModel):
                  likelihood="paper", temperature=1.0, current_template="max", keys="speed", key_prior="ml",
                  pause_merge=8.0, min_pauses=3):
         super().__init__(n_prototypes, lam, window, rng, prototypes, n_init)
-        self.max_memory = max_memory if max_memory == "auto" else check_int(max_memory, "max_memory", minimum=0)
-        self.epsilon = check_float(epsilon, "epsilon", minimum=0.0)
-        self.key_speed = check_float(key_speed, "key_speed", minimum=0.0)
-        self.key_merge = check_float(key_merge, "key_merge", minimum=0.0)
-        self.cluster_threshold = check_float(cluster_threshold, "cluster_threshold", minimum=0.0)
-        self.theta = check_float(theta, "theta", minimum=0.0)
-        if likelihood not in LIKELIHOODS:
-            raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {likelihood!r}")
+        self.max_memory = max_memory
+        self.epsilon = epsilon
+        self.key_speed = key_speed
+        self.key_merge = key_merge
+        self.cluster_threshold = cluster_threshold
+        self.theta = theta
         self.likelihood = likelihood
-        self.temperature = check_float(temperature, "temperature", minimum=1e-12)
-        if current_template not in CHOICES:
-            raise ValueError(f"current_template must be one of {CHOICES}, got {current_template!r}")
+        self.temperature = temperature
         self.current_template = current_template
-        if keys not in KEY_METHODS:
-            raise ValueError(f"keys must be one of {KEY_METHODS}, got {keys!r}")
-        if key_prior not in PRIORS:
-            raise ValueError(f"key_prior must be one of {PRIORS}, got {key_prior!r}")
-        self.keys, self.key_prior = keys, key_prior
-        self.pause_merge = check_float(pause_merge, "pause_merge", minimum=0.0)
-        self.min_pauses = check_int(min_pauses, "min_pauses", minimum=1)
+        self.keys = keys
+        self.key_prior = key_prior
+        self.pause_merge = pause_merge
+        self.min_pauses = min_pauses
 
-    def __repr__(self):
-        fitted = (f", n_keys={len(self.keys_)}, n_atomic={len(self.atomic_behaviours_)}, "
-                  f"n_templates={self.n_templates_}") if hasattr(self, "key_model_") else ""
-        return f"StructuredModel(max_memory={self.max_memory}, keys={self.keys!r}{fitted})"
+    def _check_structure_params(self):
+        if self.max_memory != "auto":
+            check_int(self.max_memory, "max_memory", minimum=0)
+        check_float(self.epsilon, "epsilon", minimum=0.0)
+        for name in ("key_speed", "key_merge", "cluster_threshold", "theta", "pause_merge"):
+            check_float(getattr(self, name), name, minimum=0.0)
+        check_float(self.temperature, "temperature", minimum=1e-12)
+        for name, allowed in (("likelihood", LIKELIHOODS), ("current_template", CHOICES), ("keys", KEY_METHODS),
+                              ("key_prior", PRIORS)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        check_int(self.min_pauses, "min_pauses", minimum=1)
+
 
     # ---------------------------------------------------------------- fitting
     def _fit_structure(self, tokens, rng, sequences):
@@ -512,20 +530,18 @@ class StructuredModel(BehaviourModel):
             if pos.size == 0:
                 continue
             k = key_of[t[pos]]
-            run_start = np.concatenate([[True], k[1:] != k[:-1]])
-            run_end = np.concatenate([k[1:] != k[:-1], [True]])
-            key_sequences.append(k[run_start])
-            for a, b in zip(np.flatnonzero(run_end)[:-1], np.flatnonzero(run_start)[1:]):
+            starts, ends = runs(k, "key sequence")
+            key_sequences.append(k[starts])
+            for a, b in zip(ends[:-1] - 1, starts[1:]):
                 instances.setdefault((int(k[a]), int(k[b])), []).append((s_idx, int(pos[a]), int(pos[b])))
-        self.memory_selection_ = None
         if self.max_memory == "auto":
-            key_model, self.memory_selection_ = choose_memory(key_sequences, len(keys), self.epsilon)
+            key_model, _ = choose_memory(key_sequences, len(keys), self.epsilon)
         else:
             key_model = VLMM(self.max_memory, self.epsilon).fit(key_sequences, n_symbols=len(keys))
 
         # Templates per atomic behaviour.
-        table = cdist(P.vectors, P.vectors)
-        scale = spacing(P.vectors)
+        table = cdist(P.vectors_, P.vectors_)
+        scale = spacing(P.vectors_)
         atomic = {}
         for (i, j), inst in sorted(instances.items()):
             seqs = [tokens[s][a:b + 1] for s, a, b in inst]
@@ -552,22 +568,25 @@ class StructuredModel(BehaviourModel):
         self.atomic_behaviours_ = atomic
         self.key_model_ = key_model
         self.key_sequences_ = key_sequences
-        self._table = cdist(P.vectors, P.vectors)
-        self._scale = spacing(P.vectors)
+        self._table = cdist(P.vectors_, P.vectors_)
+        self._scale = spacing(P.vectors_)
         self._tpl = _TemplateTable.build(atomic, keys)
         self.n_templates_ = self._tpl.n_real
-        self.max_memory_ = key_model.max_memory
+        self.max_memory_, self.epsilon_ = key_model.max_memory_, key_model.epsilon_
+        self.__dict__.pop("selection_", None)
+        if hasattr(key_model, "selection_"):
+            self.selection_ = key_model.selection_
         # The newest key of each state's memory (-1 for the empty memory), and
         # P_Mk(· | state) for equation 12: γ, or smoothed along the state's memory.
-        self._newest_key = np.array([m[-1] if m else -1 for m in key_model.states], dtype=np.int64)
+        self._newest_key = np.array([m[-1] if m else -1 for m in key_model.states_], dtype=np.int64)
         self._key_probs = np.array([key_model.emission_probs(q) if self.key_prior == "ml"
-                                    else key_model.predict_proba(m) for q, m in enumerate(key_model.states)])
+                                    else key_model.predict_proba(m) for q, m in enumerate(key_model.states_)])
 
     def _template(self, members, key_of):
         """One template from a cluster: resample to the median length, average, re-quantise."""
         P = self.prototypes_
         length = int(np.median([len(m) for m in members]))
-        mean = np.mean([_resample(P.vectors[m], length) for m in members], axis=0)
+        mean = np.mean([_resample(P.vectors_[m], length) for m in members], axis=0)
         tokens, _ = collapse_repeats(P.assign(mean))
         # The template starts and ends at the keys its members start and end at.
         first = np.bincount([m[0] for m in members]).argmax()
@@ -586,10 +605,10 @@ class StructuredModel(BehaviourModel):
         import copy
         self._check_fitted()
         other = copy.copy(self)
-        other.max_memory = max_memory if max_memory == "auto" else check_int(max_memory, "max_memory", minimum=0)
-        other.memory_selection_ = None
+        other.max_memory = max_memory
+        other._check_structure_params()
         if other.max_memory == "auto":
-            key_model, other.memory_selection_ = choose_memory(self.key_sequences_, len(self.keys_), self.epsilon)
+            key_model, _ = choose_memory(self.key_sequences_, len(self.keys_), self.epsilon)
         else:
             key_model = VLMM(other.max_memory, self.epsilon).fit(self.key_sequences_, n_symbols=len(self.keys_))
         other._set_structure(self.key_prototypes_, self.keys_, self.atomic_behaviours_, key_model,
@@ -695,7 +714,7 @@ class StructuredModel(BehaviourModel):
         elif isinstance(start, (tuple, list)):
             s0 = np.array([self.key_model_.state_index(start)])
         else:
-            s0 = check_index_array([start], "start", self.key_model_.n_states)
+            s0 = check_index_array([start], "start", self.key_model_.n_states_)
         return self._keys_and_templates(s0, self._newest_key[s0], rng, mode, drop_first=False)
 
     def _grow(self, chain, width, rng, mode):
@@ -754,7 +773,7 @@ class StructuredModel(BehaviourModel):
     def key_probs(self, state):
         """P_Mk(k_j | s k_i) of every key k_j from a state of M_k, as equation 12 uses it (``key_prior``)."""
         self._check_fitted()
-        return self._key_probs[check_index_array(state, "state", self.key_model_.n_states)].copy()
+        return self._key_probs[check_index_array(state, "state", self.key_model_.n_states_)].copy()
 
     def templates_from(self, key):
         """The templates leaving ``key``: (atomic behaviour (i, j), template index l, tokens) per candidate."""
@@ -934,13 +953,13 @@ class StructuredModel(BehaviourModel):
                                       for ab in self.atomic_behaviours_.values()],
                 "key_model": self.key_model_.to_dict(),
                 "key_sequences": [k.tolist() for k in self.key_sequences_],
-                "occurrences": [a.tolist() for a in self.prototype_occurrences_],
-                "memory_selection": (None if self.memory_selection_ is None
-                                     else self.memory_selection_.to_dict(orient="list"))}
+                "occurrences": [a.tolist() for a in self.prototype_occurrences_]}
 
     @classmethod
     def _restore(cls, settings, prototypes, fitted):
         model = cls(prototypes=prototypes, **settings)
+        model._check_params()
+        model._check_structure_params()
         model._set_prototypes(prototypes)
         atomic = {}
         for ab in fitted["atomic_behaviours"]:
@@ -953,14 +972,9 @@ class StructuredModel(BehaviourModel):
                 [tuple(x) for x in ab["instances"]], [np.asarray(m, dtype=np.int64) for m in ab["members"]])
         key_model = VLMM.from_dict(fitted["key_model"])
         keys = [np.asarray(k, dtype=np.int64) for k in fitted["keys"]]
-        if key_model.n_symbols != len(keys):
+        if key_model.n_symbols_ != len(keys):
             raise ValueError("M_k's alphabet must be the keys")
         occurrences = tuple(np.asarray(a, float) for a in fitted["occurrences"])
-        if fitted.get("memory_selection") is not None:
-            import pandas as pd
-            model.memory_selection_ = pd.DataFrame(fitted["memory_selection"])
-        else:
-            model.memory_selection_ = None
         model._set_structure(np.asarray(fitted["key_prototypes"], dtype=np.int64), keys, atomic, key_model,
                              [np.asarray(k, dtype=np.int64) for k in fitted["key_sequences"]], occurrences)
         return model

@@ -10,7 +10,7 @@ averaged over T) on the validation frames (:func:`grid_search`). The setting
 with the lowest score wins; ties go to the first in the grid, and
 :func:`refit` fits it on all the training data (passing over settings whose
 refitted model cannot be used). The derivative window comes first, by the
-rule of notebook 02 (:func:`smallest_window`).
+rule of notebook 02 (:func:`vlmm.prototypes.smallest_window`).
 
 >>> import numpy as np
 >>> from vlmm import PrototypeVLMM
@@ -29,7 +29,6 @@ import numpy as np
 
 from ._checks import check_float, check_int
 from .prediction import as_sequences, predictor_error
-from .prototypes import Prototypes, collapse_repeats
 
 
 def holdout(sequences, fraction=0.7):
@@ -117,55 +116,6 @@ def grid_search(make, grid, sequences, horizon, fraction=0.7, n_samples=5, every
         raise ValueError(f"no setting of the grid could be fitted: {table['failed'].iloc[0]}")
     best = int(table["mean_E"].idxmin())
     return table, dict(grid[best]), models[best]
-
-
-def smallest_window(sequences, windows, n_prototypes, lam, rng=0, limit=0.03, stop=True):
-    """The derivative window by notebook 02's rule: the smallest with under ``limit`` flicker.
-
-    Flicker is the share of training tokens that return at once to the token
-    before last (a→b→a, :func:`vlmm.experiments.flicker`): noise in Ċ that
-    the prototype sequence would otherwise carry. Windows are tried smallest
-    first and the search stops at the first that passes (each with one
-    k-means restart, as :func:`vlmm.experiments.choose_window`).
-
-    Parameters
-    ----------
-    sequences : ndarray, Sequence, or a list of them
-        Training data.
-    windows : sequence of int or None
-        Odd Savitzky-Golay windows to try (None: central differences, tried first).
-    n_prototypes : int
-    lam : float
-        λ of equation 2 for the trial prototypes.
-    rng : int
-        Seed of every trial's k-means.
-    limit : float
-    stop : bool
-        Stop at the first window that passes (False: try them all, for a table).
-
-    Returns
-    -------
-    table : pandas.DataFrame
-        ``window, tokens, flicker`` for each window tried.
-    window : int or None
-        The chosen window (None if none passes).
-    """
-    import pandas as pd
-
-    from .experiments import flicker
-
-    Cs = as_sequences(sequences)
-    rows, chosen = [], None
-    for w in sorted(windows, key=lambda w: -1 if w is None else w):
-        protos = Prototypes(n_prototypes, lam=lam, window=w, rng=np.random.default_rng(rng), n_init=1)
-        protos.fit([protos.augment(C) for C in Cs])
-        tokens = [collapse_repeats(protos.assign(protos.augment(C)))[0] for C in Cs]
-        rows.append(dict(window=w, tokens=sum(map(len, tokens)), flicker=flicker(tokens)))
-        if w is not None and rows[-1]["flicker"] < limit and chosen is None:
-            chosen = w
-            if stop:
-                break
-    return pd.DataFrame(rows), chosen
 
 
 def refit(make, grid, table, sequences, usable=None):

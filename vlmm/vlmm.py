@@ -66,25 +66,35 @@ The batch methods :meth:`VLMM.step` (τ), :meth:`VLMM.sample_start` (π),
 :meth:`VLMM.sample` (chains advancing in lockstep) and :meth:`VLMM.recognise`
 are what the behaviour models build on.
 """
-import json
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from . import _io, counting
-from ._checks import (NotFittedError, check_float, check_index_array, check_int, check_mode, check_rng,
-                      check_sequences, check_symbols)
-from .selection import (check_cv, check_epsilon, count_of_counts, cross_validate, discount_class, epsilon_grid,
-                        kn_discounts)
+from . import counting
+from ._base import Estimator, deprecated_alias
+from ._checks import (
+    check_float,
+    check_index_array,
+    check_int,
+    check_mode,
+    check_rng,
+    check_sequences,
+    check_symbols,
+)
+from .selection import (
+    check_cv,
+    check_epsilon,
+    count_of_counts,
+    cross_validate,
+    discount_class,
+    epsilon_grid,
+    kn_discounts,
+)
 
 FORMAT = "vlmm-model"
 VERSION = 3
 SMOOTHINGS = ("witten-bell", "kneser-ney")
 SELECTION_COLUMNS = ["max_memory", "epsilon", "bits_per_symbol", "se", "n_contexts", "chosen"]
-
-_NO_FIT = "this VLMM is not fitted yet: call fit(sequences) first"
-
 
 # --------------------------------------------------------------------- helpers
 def _check_training(sequences, n_symbols):
@@ -334,14 +344,16 @@ class _Transitions:
         return cls(ptr, keys, sym, prob, nxt, owner + within, order[ptr[:-1]])
 
 
-class VLMM:
+class VLMM(Estimator):
     """Variable length Markov model learned as a prediction suffix tree.
 
     Parameters
     ----------
-    max_memory : int
+    max_memory : int or sequence of int
         N, the longest memory (context length) considered. ``max_memory=1,
-        epsilon=0`` is the first-order Markov model of Figure 4.
+        epsilon=0`` is the first-order Markov model of Figure 4. A sequence
+        of lengths is a grid: N is then chosen with ε by cross-validation
+        (:meth:`select`), and the one used is ``max_memory_``.
     epsilon : float, "auto" or sequence of float
         ε, the threshold on the weighted Kullback-Leibler divergence of
         equation 5, in nats. 0 keeps every observed context up to N.
@@ -364,35 +376,42 @@ class VLMM:
     cv : int
         Number of cross-validation folds when ε is chosen (at least 2).
 
+    Settings are stored as given and checked by :meth:`fit`.
+
     Attributes (after :meth:`fit`)
     ------------------------------
+    max_memory_ : int
+        The N the PST was counted to: ``max_memory``, or the one chosen from a grid.
     epsilon_ : float
         The ε the PST was pruned at: ``epsilon``, or the one chosen.
     selection_ : pandas.DataFrame
-        Only when ε was chosen: one row per candidate ε with ``max_memory``,
+        Only when N or ε was chosen: one row per candidate (N, ε) with ``max_memory``,
         ``epsilon``, ``bits_per_symbol`` (cross-validated held-out log-loss),
         ``se`` (its standard error over folds), ``n_contexts`` (PST size when
         fitted on all the data) and ``chosen``. With ``"auto"`` the smallest
         thresholds (the costly ones to count) are evaluated only when the loss
         is still falling at the cheaper ones; the others are NaN (NA).
-    n_symbols : int
-        |Σ|, the alphabet size; symbols are ``0 .. n_symbols - 1``.
-    n_states : int
+    n_symbols_ : int
+        |Σ|, the alphabet size; symbols are ``0 .. n_symbols_ - 1``.
+    n_states_ : int
         |Q|, the number of automaton states (see the module docstring).
-    n_contexts : int
+    n_contexts_ : int
         The number of PST contexts (nodes), the empty one included.
-    n_leaves : int
+    n_leaves_ : int
         The number of PST leaves.
-    states : list of tuple
-        The memory of every state, oldest symbol first; ``states[0] == ()``
+    states_ : list of tuple
+        The memory of every state, oldest symbol first; ``states_[0] == ()``
         is the initial state.
-    start_probs : ndarray, shape (n_states,)
+    start_probs_ : ndarray, shape (n_states_,)
         π, the start-state distribution.
+
+    The names without the trailing underscore (``n_states``, ``states``, ...)
+    are deprecated aliases, kept for one release.
 
     Examples
     --------
     >>> m = VLMM(max_memory=2, epsilon=0.0).fit([0, 1, 0, 1, 0, 2])
-    >>> m.n_states, m.states
+    >>> m.n_states_, m.states_
     (5, [(), (0,), (1,), (1, 0), (0, 1)])
     >>> m.emission_probs(m.state_index((1, 0))).round(3).tolist()
     [0.0, 0.5, 0.5]
@@ -403,29 +422,44 @@ class VLMM:
 
     >>> x = np.random.default_rng(0).integers(3, size=2000)
     >>> auto = VLMM(max_memory=4, epsilon="auto").fit(x)
-    >>> auto.epsilon, auto.epsilon_, auto.n_states
+    >>> auto.epsilon, auto.epsilon_, auto.n_states_
     ('auto', 0.01, 1)
     """
 
-    def __init__(self, max_memory=5, epsilon=1e-4, smoothing="witten-bell", cv=5):
-        self.max_memory = check_int(max_memory, "max_memory", minimum=0)
-        self.epsilon = check_epsilon(epsilon)
-        if not isinstance(smoothing, str) or smoothing not in SMOOTHINGS:
-            raise ValueError(f"smoothing must be one of {', '.join(map(repr, SMOOTHINGS))}, "
-                             f"got {smoothing!r}")
-        self.smoothing = smoothing
-        self.cv = check_cv(cv)
-        self._fitted = False
+    _fitted_names = ("n_states_",)
+    # The names before vlmm 0.3, kept for one release.
+    n_symbols = deprecated_alias("n_symbols_")
+    n_states = deprecated_alias("n_states_")
+    n_contexts = deprecated_alias("n_contexts_")
+    n_leaves = deprecated_alias("n_leaves_")
+    start_probs = deprecated_alias("start_probs_")
+    states = deprecated_alias("states_")
 
-    def __repr__(self):
-        eps = f"{self.epsilon:g}" if isinstance(self.epsilon, float) else repr(self.epsilon)
-        extra = "" if self.smoothing == SMOOTHINGS[0] else f", smoothing={self.smoothing!r}"
-        fitted = f", n_states={self.n_states}" if self._fitted else ""
-        return f"VLMM(max_memory={self.max_memory}, epsilon={eps}{extra}{fitted})"
+    def __init__(self, max_memory=5, epsilon=1e-4, smoothing="witten-bell", cv=5):
+        self.max_memory = max_memory
+        self.epsilon = epsilon
+        self.smoothing = smoothing
+        self.cv = cv
+
+    def _check_params(self):
+        """The settings, checked: (memory lengths to try, ε or the grid, smoothing, folds)."""
+        memories = [self.max_memory] if np.ndim(self.max_memory) == 0 else list(np.ravel(self.max_memory))
+        if not memories:
+            raise ValueError("max_memory is an empty grid: give at least one memory length")
+        memories = sorted({check_int(N, "max_memory", minimum=0) for N in memories})
+        epsilon = check_epsilon(self.epsilon)
+        if not isinstance(self.smoothing, str) or self.smoothing not in SMOOTHINGS:
+            raise ValueError(f"smoothing must be one of {', '.join(map(repr, SMOOTHINGS))}, "
+                             f"got {self.smoothing!r}")
+        return memories, epsilon, check_cv(self.cv)
 
     # ------------------------------------------------------------------ fitting
     def fit(self, sequences, n_symbols=None):
         """Learn the model from one sequence of symbols or a list of them.
+
+        With one memory length and one ε the PST is counted directly; with
+        a grid of either (or ``epsilon="auto"``) the pair is chosen by
+        cross-validation first (:meth:`select`).
 
         Parameters
         ----------
@@ -438,30 +472,30 @@ class VLMM:
         -------
         self
         """
+        memories, epsilon, cv = self._check_params()
         seqs, n_symbols = _check_training(sequences, n_symbols)
-        if isinstance(self.epsilon, float):
-            raw = counting.count_prefix_tree(seqs, n_symbols, self.max_memory, self.epsilon)
-            self.__dict__.pop("selection_", None)
-            self.epsilon_ = self.epsilon
+        self.__dict__.pop("selection_", None)
+        if isinstance(epsilon, float) and len(memories) == 1:
+            raw = counting.count_prefix_tree(seqs, n_symbols, memories[0], epsilon)
+            self.max_memory_, self.epsilon_ = memories[0], epsilon
         else:
-            raw, self.selection_ = self._select(seqs, n_symbols, [self.max_memory])
-            self.epsilon_ = float(self.selection_.loc[self.selection_["chosen"], "epsilon"].item())
+            grid = (epsilon,) if isinstance(epsilon, float) else epsilon_grid(epsilon)
+            table, levels = cross_validate(seqs, n_symbols, memories, grid, cv, self.smoothing,
+                                           stages=epsilon == "auto")
+            row = table[table["chosen"]].iloc[0]
+            self.max_memory_, self.epsilon_ = int(row["max_memory"]), float(row["epsilon"])
+            raw = counting.assemble(levels, counting.prune(levels, self.epsilon_, self.max_memory_), n_symbols)
+            self.selection_ = table
         self._set_tree(raw, n_symbols)
         return self
-
-    def _select(self, seqs, n_symbols, max_memories):
-        """Cross-validate the grid and prune the final model from the same counting pass."""
-        table, levels = cross_validate(seqs, n_symbols, max_memories, epsilon_grid(self.epsilon), self.cv,
-                                       self.smoothing, stages=self.epsilon == "auto")
-        row = table[table["chosen"]].iloc[0]
-        in_pst = counting.prune(levels, float(row["epsilon"]), int(row["max_memory"]))
-        raw = counting.assemble(levels, in_pst, n_symbols)
-        return raw, table
 
     @classmethod
     def select(cls, sequences, max_memory=(2, 4, 8, 12, 20), epsilon="auto", smoothing="witten-bell",
                cv=5, n_symbols=None):
         """Choose N and ε together by cross-validation and fit all the data there.
+
+        The same as ``VLMM(max_memory, epsilon, smoothing, cv).fit(sequences,
+        n_symbols)`` with a grid of memory lengths and of thresholds.
 
         Parameters
         ----------
@@ -479,64 +513,48 @@ class VLMM:
         Returns
         -------
         VLMM
-            Fitted, with ``max_memory`` the chosen N, ``epsilon`` the grid as
-            given (refitting it chooses ε again at that N, which gives the same
-            model on the same data), ``epsilon_`` the chosen ε and
-            ``selection_`` one row per (N, ε).
+            Fitted, with its settings as given (``max_memory`` and
+            ``epsilon`` the grids; refitting chooses again, which gives the
+            same model on the same data), ``max_memory_`` and ``epsilon_``
+            the chosen pair and ``selection_`` one row per (N, ε).
         """
-        memories = [max_memory] if np.ndim(max_memory) == 0 else list(max_memory)
-        if not memories:
-            raise ValueError("max_memory is an empty grid: give at least one memory length")
-        memories = sorted({check_int(N, "max_memory", minimum=0) for N in memories})
         if isinstance(check_epsilon(epsilon), float):
             raise ValueError(f"epsilon must be 'auto' or a list of thresholds to choose from, "
                              f"got {epsilon!r}")
-        seqs, n_symbols = _check_training(sequences, n_symbols)
-        model = cls(memories[-1], epsilon, smoothing, cv)
-        raw, table = model._select(seqs, n_symbols, memories)
-        chosen = table[table["chosen"]].iloc[0]
-        model.max_memory = int(chosen["max_memory"])
-        model.epsilon_ = float(chosen["epsilon"])
-        model.selection_ = table
-        model._set_tree(raw, n_symbols)
-        return model
+        return cls(max_memory, epsilon, smoothing, cv).fit(sequences, n_symbols)
 
     def _set_tree(self, raw, n_symbols):
         """Build the automaton from PST counts (:func:`vlmm.counting.count_prefix_tree`'s arrays)."""
-        self.n_symbols = n_symbols
+        self.n_symbols_ = n_symbols
         self._tree = _Tree.from_counts(raw, n_symbols)
         self._states = _States.from_tree(self._tree, n_symbols)
         self._tr = _Transitions.from_states(self._tree, self._states, n_symbols)
-        self.n_states = self._states.size
-        self.n_contexts = self._tree.parent.size
-        self.n_leaves = int(self._tree.leaves.size)
-        start = np.zeros(self.n_states, dtype=np.int64)
+        self.n_states_ = self._states.size
+        self.n_contexts_ = self._tree.parent.size
+        self.n_leaves_ = int(self._tree.leaves.size)
+        start = np.zeros(self.n_states_, dtype=np.int64)
         start[self._states.of_context] = self._tree.occupancy()
         self._start_cum = np.cumsum(start)
-        self.start_probs = start / start.sum()
+        self.start_probs_ = start / start.sum()
         self._states_cache = None
-        self._fitted = True
 
     # --------------------------------------------------------------- checks
-    def _check_fitted(self):
-        if not self._fitted:
-            raise NotFittedError(_NO_FIT)
 
     def _check_state(self, i, name="i"):
         i = check_int(i, name)
-        if not 0 <= i < self.n_states:
-            raise ValueError(f"{name}={i} is not a state index (0 .. {self.n_states - 1})")
+        if not 0 <= i < self.n_states_:
+            raise ValueError(f"{name}={i} is not a state index (0 .. {self.n_states_ - 1})")
         return i
 
     def _check_symbol(self, a, name="a"):
         a = check_int(a, name)
-        if not 0 <= a < self.n_symbols:
-            raise ValueError(f"{name}={a} is outside the alphabet 0 .. {self.n_symbols - 1}")
+        if not 0 <= a < self.n_symbols_:
+            raise ValueError(f"{name}={a} is outside the alphabet 0 .. {self.n_symbols_ - 1}")
         return a
 
     # --------------------------------------------------------------- inspection
     @property
-    def states(self):
+    def states_(self):
         """Memory of every state, oldest symbol first; ``states[0]`` is ``()``."""
         self._check_fitted()
         if self._states_cache is None:
@@ -553,11 +571,11 @@ class VLMM:
     def state_index(self, memory):
         """Index of the state whose memory is ``memory`` (oldest symbol first)."""
         self._check_fitted()
-        mem = check_symbols(list(memory), "memory", self.n_symbols)
-        if mem.size > self.max_memory:
-            raise ValueError(f"memory of length {mem.size} is longer than max_memory={self.max_memory}")
-        found = (self._states.walk(mem, np.array([mem.size - 1]), np.array([0]), self.max_memory,
-                                   self.n_symbols)[0] if mem.size else 0)
+        mem = check_symbols(list(memory), "memory", self.n_symbols_)
+        if mem.size > self.max_memory_:
+            raise ValueError(f"memory of length {mem.size} is longer than max_memory_={self.max_memory_}")
+        found = (self._states.walk(mem, np.array([mem.size - 1]), np.array([0]), self.max_memory_,
+                                   self.n_symbols_)[0] if mem.size else 0)
         if self._states.depth[found] != mem.size:
             raise ValueError(f"memory {tuple(mem.tolist())} is not a state of this model")
         return int(found)
@@ -581,11 +599,11 @@ class VLMM:
         """
         import pandas as pd
         self._check_fitted()
-        states, tree = self.states, self._tree
-        leaf = np.zeros(self.n_contexts, dtype=bool)
+        states, tree = self.states_, self._tree
+        leaf = np.zeros(self.n_contexts_, dtype=bool)
         leaf[tree.leaves] = True
         rows = []
-        for c in range(self.n_contexts):
+        for c in range(self.n_contexts_):
             lo, hi = tree.ptr[c], tree.ptr[c + 1]
             memory = states[self._states.of_context[c]]
             rows.append(dict(
@@ -606,7 +624,7 @@ class VLMM:
         self._check_fitted()
         i = self._check_state(i)
         lo, hi = self._tr.ptr[i], self._tr.ptr[i + 1]
-        out = np.zeros(self.n_symbols)
+        out = np.zeros(self.n_symbols_)
         out[self._tr.sym[lo:hi]] = self._tr.prob[lo:hi]
         return out
 
@@ -634,14 +652,14 @@ class VLMM:
             The state reached from each state on each symbol.
         """
         self._check_fitted()
-        states = check_index_array(states, "states", self.n_states)
-        symbols = check_index_array(symbols, "symbols", self.n_symbols)
+        states = check_index_array(states, "states", self.n_states_)
+        symbols = check_index_array(symbols, "symbols", self.n_symbols_)
         states, symbols = np.broadcast_arrays(states, symbols)
         return self._tau(states.ravel(), symbols.ravel()).reshape(states.shape)
 
     def _tau(self, states, symbols):
         tr = self._tr
-        k, hit = _lookup(tr.keys, states * self.n_symbols + symbols)
+        k, hit = _lookup(tr.keys, states * self.n_symbols_ + symbols)
         out = tr.next[k]
         if not hit.all():
             kr, hit_root = _lookup(tr.keys, symbols[~hit])
@@ -654,7 +672,7 @@ class VLMM:
         n = check_int(n, "n", minimum=0)
         mode = check_mode(mode)
         if mode == "ml":
-            return np.full(n, int(np.argmax(self.start_probs)))
+            return np.full(n, int(np.argmax(self.start_probs_)))
         rng = check_rng(rng)
         return np.searchsorted(self._start_cum, rng.random(n) * self._start_cum[-1], side="right")
 
@@ -688,7 +706,7 @@ class VLMM:
             n_chains = 1 if n_chains is None else check_int(n_chains, "n_chains", minimum=0)
             cur = self.sample_start(n_chains, rng, mode)
         else:
-            cur = check_index_array(start_states, "start_states", self.n_states).ravel()
+            cur = check_index_array(start_states, "start_states", self.n_states_).ravel()
             if n_chains is not None and check_int(n_chains, "n_chains") != cur.size:
                 raise ValueError(f"n_chains={n_chains} but {cur.size} start states were given")
         tr = self._tr
@@ -757,7 +775,7 @@ class VLMM:
         ndarray of int, shape (len(sequence),)
         """
         self._check_fitted()
-        x = check_symbols(sequence, "sequence", self.n_symbols)
+        x = check_symbols(sequence, "sequence", self.n_symbols_)
         # Without back-off, the state after x[t] is the longest suffix of x[:t+1]
         # in Q. A shorter memory has seen at least the symbols a longer one has,
         # so unseen events can only occur where they occur without back-off; only
@@ -765,9 +783,9 @@ class VLMM:
         T = x.size
         if T == 0:
             return np.zeros(0, dtype=np.int64)
-        st, N = self._states, self.max_memory
+        st, N = self._states, self.max_memory_
         t_all = np.arange(T)
-        free = st.walk(x, t_all, np.zeros(T, dtype=np.int64), N, self.n_symbols)
+        free = st.walk(x, t_all, np.zeros(T, dtype=np.int64), N, self.n_symbols_)
         before = np.concatenate([[0], free[:-1]])
         candidates = np.flatnonzero(~self._gamma_positive(before, x))
         reset = np.zeros(T, dtype=np.int64)  # the position each memory reaches back to
@@ -781,7 +799,7 @@ class VLMM:
         return st.truncate(free, t_all - start + 1, N)
 
     def _gamma_positive(self, states, symbols):
-        return _lookup(self._tr.keys, states * self.n_symbols + symbols)[1]
+        return _lookup(self._tr.keys, states * self.n_symbols_ + symbols)[1]
 
     # --------------------------------------------------------------- prediction
     def _smoothed(self, ctx, symbols):
@@ -805,20 +823,20 @@ class VLMM:
         count, total, mass = top_count, top_total, top_mass   # the matching context: raw counts
         while active.size:
             c = cur[active]
-            k, hit = _lookup(tree.pair_keys, c * self.n_symbols + symbols[active])
+            k, hit = _lookup(tree.pair_keys, c * self.n_symbols_ + symbols[active])
             cnt = np.where(hit, count[k], 0)
             p[active] += weight[active] * cnt / total[c]
             weight[active] *= mass[c] / total[c]
             cur[active] = tree.parent[c]
             active = active[c > 0]
             count, total, mass = low_count, low_total, low_mass
-        return p + weight / self.n_symbols
+        return p + weight / self.n_symbols_
 
     def _contexts(self, x):
         """The PST context predicting each x[t] from x[:t] (no back-off)."""
         pos = np.arange(x.size) - 1
-        state = self._states.walk(x, pos, np.zeros(x.size, dtype=np.int64), self.max_memory,
-                                  self.n_symbols)
+        state = self._states.walk(x, pos, np.zeros(x.size, dtype=np.int64), self.max_memory_,
+                                  self.n_symbols_)
         return self._states.context[state]
 
     def predict_proba(self, history):
@@ -836,9 +854,9 @@ class VLMM:
             Witten-Bell or Kneser-Ney).
         """
         self._check_fitted()
-        h = check_symbols(history, "history", self.n_symbols)
+        h = check_symbols(history, "history", self.n_symbols_)
         ctx = self._contexts(np.concatenate([h, [0]]))[-1]
-        K = self.n_symbols
+        K = self.n_symbols_
         return self._smoothed(np.full(K, ctx), np.arange(K))
 
     def log_probs(self, sequence):
@@ -855,7 +873,7 @@ class VLMM:
             is minus :meth:`log_loss`.
         """
         self._check_fitted()
-        x = check_symbols(sequence, "sequence", self.n_symbols, allow_empty=False)
+        x = check_symbols(sequence, "sequence", self.n_symbols_, allow_empty=False)
         return np.log2(self._smoothed(self._contexts(x), x))
 
     def log_loss(self, sequence):
@@ -865,7 +883,7 @@ class VLMM:
         own start and the mean is over all their symbols.
         """
         self._check_fitted()
-        seqs = check_sequences(sequence, "sequence", self.n_symbols)
+        seqs = check_sequences(sequence, "sequence", self.n_symbols_)
         total = sum(float(-np.log2(self._smoothed(self._contexts(s), s)).sum()) for s in seqs)
         return total / sum(s.size for s in seqs)
 
@@ -880,38 +898,26 @@ class VLMM:
         and the ``selection`` table.
         """
         self._check_fitted()
-        states, tree = self.states, self._tree
+        states, tree = self.states_, self._tree
         kn = self.smoothing == "kneser-ney"
         contexts = []
-        for c in range(self.n_contexts):
+        for c in range(self.n_contexts_):
             lo, hi = tree.ptr[c], tree.ptr[c + 1]
             item = [list(states[self._states.of_context[c]]),
                     tree.pair_sym[lo:hi].tolist(), tree.pair_count[lo:hi].tolist()]
             contexts.append(item + [tree.pair_cont[lo:hi].tolist()] if kn else item)
         epsilon = self.epsilon_ if np.isfinite(self.epsilon_) else repr(self.epsilon_)
-        out = {"format": FORMAT, "version": VERSION, "max_memory": self.max_memory,
-               "epsilon": epsilon, "smoothing": self.smoothing, "n_symbols": self.n_symbols,
+        out = {"format": FORMAT, "version": VERSION, "max_memory": self.max_memory_,
+               "epsilon": epsilon, "smoothing": self.smoothing, "n_symbols": self.n_symbols_,
                "contexts": contexts}
+        if np.ndim(self.max_memory) != 0:
+            out["memories_from"] = [int(N) for N in np.ravel(self.max_memory)]
         if not isinstance(self.epsilon, float):
             out["selected_from"] = self.epsilon if self.epsilon == "auto" else list(self.epsilon)
             out["cv"] = self.cv
             table = self.selection_.astype(object).where(self.selection_.notna(), None)
             out["selection"] = table.to_dict(orient="records")   # NaN and NA (not evaluated): null
         return out
-
-    def save(self, path):
-        """Write the model as versioned JSON (atomically)."""
-        _io.write_text(path, json.dumps(self.to_dict(), separators=(",", ":")) + "\n")
-
-    @classmethod
-    def load(cls, path):
-        """Read a model written by :meth:`save`; malformed files raise ValueError."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path} is not a VLMM model file (truncated or not JSON: {exc})") from None
-        return cls.from_dict(data, source=str(path))
 
     @classmethod
     def from_dict(cls, data, source="model data"):
@@ -927,10 +933,12 @@ class VLMM:
             eps = data["epsilon"]
             eps = check_float(float(eps) if isinstance(eps, str) else eps, "epsilon", minimum=0.0,
                               allow_inf=True)
-            model = cls(data["max_memory"], data.get("selected_from", eps),
+            N = check_int(data["max_memory"], "max_memory", minimum=0)
+            model = cls(data.get("memories_from", N), data.get("selected_from", eps),
                         data.get("smoothing", SMOOTHINGS[0]), data.get("cv", 5))
+            model._check_params()
             K = check_int(data["n_symbols"], "n_symbols", minimum=1)
-            raw = _pst_from_contexts(data["contexts"], K, model.max_memory, model.smoothing == "kneser-ney")
+            raw = _pst_from_contexts(data["contexts"], K, N, model.smoothing == "kneser-ney")
             if "selected_from" in data:
                 import pandas as pd
                 table = pd.DataFrame(data["selection"])
@@ -942,7 +950,7 @@ class VLMM:
                 model.selection_ = table
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise bad(str(exc)) from None
-        model.epsilon_ = eps
+        model.max_memory_, model.epsilon_ = N, eps
         model._set_tree(raw, K)
         return model
 

@@ -22,8 +22,15 @@ naming the failing input, the expected and the returned value, and a hint,
 when one does not. It is course material: the library (``vlmm`` and its other
 subpackages) never imports it.
 """
-from .checks import (check_augment, check_delta_h, check_intervals, check_key_prototypes, check_posterior,
-                     check_prediction_error, check_prune)
+from .checks import (
+                     check_augment,
+                     check_delta_h,
+                     check_intervals,
+                     check_key_prototypes,
+                     check_posterior,
+                     check_prediction_error,
+                     check_prune,
+)
 
 __all__ = ["check_augment", "check_delta_h", "check_intervals", "check_key_prototypes", "check_posterior",
            "check_prediction_error", "check_prune"]

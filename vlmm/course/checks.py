@@ -16,6 +16,7 @@ import numpy as np
 from ..configuration import augment
 from ..interpolation import MAX_INTERVAL, MIN_INTERVAL, intervals
 from ..prediction import FrameErrors
+from ..prototypes import collapse_repeats
 from ..structured import key_prototypes, template_likelihood, template_posterior
 from ..vlmm import VLMM
 
@@ -86,7 +87,7 @@ def _passed(name):
 
 
 # ---------------------------------------------------------------- chapter 00
-def check_delta_h(delta_h, seed=0):
+def check_delta_h(delta_h, rng=0):
     """Check ``delta_h(x, context)``, ΔH(aw, w) of equation 5 in nats, against :class:`vlmm.VLMM`.
 
     The student's function takes the training tokens ``x`` (a list of int)
@@ -101,7 +102,7 @@ def check_delta_h(delta_h, seed=0):
     hint = ("ΔH(aw, w) = P̂(aw) Σ_a' P̂(a'|aw) ln(P̂(a'|aw) / P̂(a'|w)), with P̂(aw) = v(aw)/v0, "
             "P̂(a'|u) = v(ua')/v(u) (equation 6), the natural logarithm, and w = context[1:] "
             "(drop the oldest token); for a one-token context w is empty and P̂(a'|w) = v(a')/v0.")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n_symbols = int(rng.integers(2, 5))
         x = rng.integers(0, n_symbols, int(rng.integers(15, 50)))
@@ -117,7 +118,7 @@ def check_delta_h(delta_h, seed=0):
 
 
 # ---------------------------------------------------------------- chapter 01
-def check_augment(augment_fn, seed=1):
+def check_augment(augment_fn, rng=1):
     """Check ``augment(C, lam)``, F_t = (C_t, λ Ċ_t) of equation 2, against :func:`vlmm.configuration.augment`.
 
     Ċ_t is the central difference (C_{t+1} - C_{t-1}) / 2, and at the first
@@ -130,7 +131,7 @@ def check_augment(augment_fn, seed=1):
     hint = ("F_t = (C_t, λĊ_t): the d columns of C, then λ times the d columns of Ċ, side by side. "
             "Ċ_t = (C_{t+1} - C_{t-1}) / 2 inside, C_1 - C_0 at the first frame and "
             "C_{n-1} - C_{n-2} at the last (what np.gradient does along axis 0).")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n, d = int(rng.integers(2, 13)), int(rng.integers(1, 5))
         C = rng.random((n, d))
@@ -142,7 +143,7 @@ def check_augment(augment_fn, seed=1):
 
 
 # ---------------------------------------------------------------- chapter 02
-def check_prune(prune, seed=2):
+def check_prune(prune, rng=2):
     """Check ``prune(delta_h, epsilon)``, the prediction suffix tree of Section 3.1, against :class:`vlmm.VLMM`.
 
     The student's function takes a dict {context: ΔH(context, its parent)}
@@ -157,7 +158,7 @@ def check_prune(prune, seed=2):
     hint = ("a context is significant when ΔH >= ε (not >: at ε = 0 every context is kept); the PST is "
             "every significant context together with all its suffixes (drop the oldest token, again and "
             "again, down to the empty context ()), even a suffix that is not significant itself.")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n_symbols = int(rng.integers(2, 5))
         x = rng.integers(0, n_symbols, int(rng.integers(30, 80)))
@@ -188,7 +189,7 @@ def check_prune(prune, seed=2):
 
 
 # ---------------------------------------------------------------- chapter 03
-def check_prediction_error(prediction_error, seed=3):
+def check_prediction_error(prediction_error, rng=3):
     """Check ``prediction_error(predicted, truth)``, E_T of equation 9, against :class:`vlmm.prediction.FrameErrors`.
 
     ``predicted`` and ``truth`` have shape (n_trials, horizon, d): trial j's
@@ -203,7 +204,7 @@ def check_prediction_error(prediction_error, seed=3):
     hint = ("E_T = Σ_j ||C^j_{t+T} - C*_{t+T}|| / n: the Euclidean norm of each trial's error vector "
             "(not squared, not per coordinate), averaged over the n trials at that T where both the "
             "prediction and the ground truth exist (count them per T; skip the NaN ones).")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n, horizon, d = int(rng.integers(2, 9)), int(rng.integers(1, 7)), int(rng.integers(1, 4))
         truth = rng.random((n, horizon, d))
@@ -224,7 +225,7 @@ def check_prediction_error(prediction_error, seed=3):
 
 
 # ---------------------------------------------------------------- chapter 04
-def check_key_prototypes(key_prototypes_fn, seed=4):
+def check_key_prototypes(key_prototypes_fn, rng=4):
     """Check ``key_prototypes(speed, token_sequences, key_speed)``, equation 10, against the library's.
 
     ``speed`` (shape (n_prototypes,)) is |Ċ| of every prototype,
@@ -239,14 +240,14 @@ def check_key_prototypes(key_prototypes_fn, seed=4):
             "local minimum of speed in at least half of its occurrences; an occurrence is a local minimum "
             "when neither neighbour in its sequence is slower (<=, and never at a sequence's first or last "
             "token). Return them sorted by speed, slowest first.")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n_protos = int(rng.integers(5, 13))
         speed = np.round(rng.uniform(0.01, 1.0, n_protos), 4)
         sequences = []
         for _ in range(int(rng.integers(1, 4))):
             t = rng.integers(0, n_protos, int(rng.integers(4, 30)))
-            sequences.append(t[np.r_[True, t[1:] != t[:-1]]])
+            sequences.append(collapse_repeats(t)[0])
         t = max(sequences, key=len)
         if k % 2 == 0 and t.size >= 3:
             # A slow prototype as slow as its neighbour: a local minimum all the same (<=).
@@ -266,7 +267,7 @@ def check_key_prototypes(key_prototypes_fn, seed=4):
 
 
 # ---------------------------------------------------------------- chapter 05
-def check_intervals(intervals_fn, seed=5):
+def check_intervals(intervals_fn, rng=5):
     """Check ``intervals(C, Cdot)``, δ_r of equation 8, against :func:`vlmm.interpolation.intervals`.
 
     ``C`` and ``Cdot`` have shape (n_knots, d); the result has shape
@@ -278,7 +279,7 @@ def check_intervals(intervals_fn, seed=5):
     _require_callable(intervals_fn, name)
     hint = (f"δ_r = 2 |C_(r+1) - C_r| / (|Ċ_(r+1)| + |Ċ_r|), with |·| the Euclidean norm of each row, "
             f"then clipped to [{MIN_INTERVAL:g}, {MAX_INTERVAL:g}] frames (np.clip).")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n, d = int(rng.integers(2, 9)), int(rng.integers(1, 5))
         C = rng.random((n, d))
@@ -294,7 +295,7 @@ def check_intervals(intervals_fn, seed=5):
 
 
 # ---------------------------------------------------------------- chapter 06
-def check_posterior(posterior, seed=6):
+def check_posterior(posterior, rng=6):
     """Check ``posterior(costs, template_probs, key_probs)``, equation 13 with 12 and 14, against the library.
 
     For the templates α_ij^l leaving the last key k_i: ``costs`` are their
@@ -311,7 +312,7 @@ def check_posterior(posterior, seed=6):
     hint = ("likelihood (eq. 14) = 1 - costs / costs.sum() (1 each when there is one candidate or every cost "
             "is zero); prior (eq. 12) = template_probs × key_probs; posterior (eq. 13) = likelihood × prior, "
             "divided by its sum so that it sums to one.")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(rng)
     for k in range(1, N_CASES + 1):
         n = 1 if k == 1 else int(rng.integers(2, 7))
         costs = np.zeros(n) if k == 2 else np.round(rng.uniform(0.1, 5.0, n), 3)

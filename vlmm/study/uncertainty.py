@@ -4,7 +4,7 @@ A real recording is one performance: there are no independent replicates to
 put an interval on a comparison, as notebook 07 does for the synthetic data.
 What can be resampled is the recording's own test part, and the Monte Carlo:
 
-* **prediction error** (equation 9): :func:`frame_errors` keeps each test
+* **prediction error** (equation 9): :func:`vlmm.prediction.frame_errors` keeps each test
   frame's errors (summed over its samples) instead of only their mean, so
   that :func:`ratio_interval` can resample the test part in time, a *moving
   block bootstrap* that draws the same blocks of frames for both models
@@ -19,7 +19,7 @@ What can be resampled is the recording's own test part, and the Monte Carlo:
 :func:`interval_verdict` calls a comparison from its interval, and
 :func:`ratio_comparisons` puts every ratio of one study, with both its
 intervals, in one table (:data:`COMPARISON_COLUMNS`, the columns that
-:func:`vlmm.comparison.real_verdicts` reads).
+:func:`vlmm.study.comparison.real_verdicts` reads).
 
 >>> sign_test(4, 2)          # 4 of 6 events closer: no evidence either way
 0.6875
@@ -28,14 +28,13 @@ intervals, in one table (:data:`COMPARISON_COLUMNS`, the columns that
 """
 import numpy as np
 
-from ._checks import check_float, check_int, check_rng
-# FrameErrors and frame_errors live beside predictor_error, which is built on them; they are part of this
-# module's interface too.
-from .prediction import FrameErrors, frame_errors  # noqa: F401
+from .. import events
+from .._checks import check_float, check_int, check_rng
+from ..prediction import FrameErrors  # noqa: F401  (the doctests' errors)
 
 LEVEL = 0.95
 # One row per comparison, as figures/fig14_comparisons.csv holds them and
-# vlmm.comparison.real_verdicts reads them: NaN where a field does not apply
+# vlmm.study.comparison.real_verdicts reads them: NaN where a field does not apply
 # (no Monte Carlo runs for an event comparison, no events for a ratio).
 COMPARISON_COLUMNS = ("dataset", "comparison", "model", "baseline", "value", "low", "high", "mc_low", "mc_high",
                       "n_runs", "closer", "farther", "n_events", "identical", "same_share")
@@ -291,3 +290,49 @@ def interval_verdict(low, high, threshold, below_is_better=True, identical=False
         raise ValueError(f"the interval's low end {low} is above its high end {high}")
     better, worse = (high < threshold, low > threshold) if below_is_better else (low > threshold, high < threshold)
     return "holds" if better else "fails" if worse else "inconclusive"
+
+
+def strike_comparison(predictions, truth, frames, model, baseline, fps, dataset="gait", n_boot=10000, rng=None):
+    """One method against another on the next foot strike, paired over strikes: a row of a comparison table.
+
+    Both are scored on the frames common to every method of
+    ``predictions`` (:func:`vlmm.events.common_frames`, as :func:`vlmm.events.strike_errors`
+    scores them), and the difference in mean absolute error, ``model``
+    minus ``baseline``, gets its interval from a bootstrap over the strikes
+    predicted, each with all its frames
+    (:func:`cluster_difference`).
+
+    Parameters
+    ----------
+    predictions : dict
+        Method name to predicted frames to the next strike, shape (n,).
+    truth, frames : ndarray, shape (n,)
+        As for :func:`vlmm.events.strike_errors`.
+    model, baseline : str
+        Keys of ``predictions``.
+    fps : float
+    dataset : str
+    n_boot : int
+    rng : numpy.random.Generator, int or None
+
+    Returns
+    -------
+    dict
+        The fields of :data:`COMPARISON_COLUMNS`, with
+        ``comparison="foot_strike"``: ``value`` the difference in
+        milliseconds, ``low, high`` its interval, ``closer, farther`` the
+        strikes ``model`` predicts with a lower, higher mean error, of
+        ``n_events``; the Monte Carlo fields NaN.
+    """
+    for method in (model, baseline):
+        if method not in predictions:
+            raise ValueError(f"{method!r} is not among the methods {list(predictions)}")
+    truth, frames = np.asarray(truth, float), np.asarray(frames, float)
+    t_ms = 1000 / check_float(fps, "fps", minimum=1e-9)
+    ok = events.common_frames(predictions, truth)
+    a, b = (np.abs(np.asarray(predictions[m], float)[ok] - truth[ok]) * t_ms for m in (model, baseline))
+    paired = cluster_difference(a, b, frames[ok] + truth[ok], n_boot=n_boot, rng=rng)
+    return dict(dataset=dataset, comparison="foot_strike", model=model, baseline=baseline,
+                value=paired["difference"], low=paired["low"], high=paired["high"], mc_low=np.nan,
+                mc_high=np.nan, n_runs=np.nan, closer=paired["closer"], farther=paired["farther"],
+                n_events=paired["n_events"], identical=False, same_share=np.nan)

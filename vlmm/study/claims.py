@@ -11,7 +11,7 @@ this module before any replicate was run:
   T = 1..H *and* the ratio is below 1;
 * **correct progression** (Figure 9): 95% or more of generated movement
   changes follow the routine's grammar, *and* 95% or more of its judged
-  triples of blocks come in the routine's order (:func:`vlmm.evaluation.order_fractions`);
+  triples of blocks come in the routine's order (:func:`vlmm.study.evaluation.order_fractions`);
   the statistic is the smaller of the two shares. The changes out of the
   routine's final block are not judged (``grammar_in_routine``): the
   training sequences are never joined, so what follows their end is not the
@@ -67,11 +67,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..behaviour import PrototypeVLMM
+from ..prediction import predictor_error
+from ..structured import StructuredModel
 from . import evaluation, experiments, paper
-from .behaviour import PrototypeVLMM
 from .data import datasets
-from .prediction import predictor_error
-from .structured import StructuredModel
+from .paper import DIAGNOSTIC_VARIANTS, STRUCTURED_N, SYNTHESIS_N, VARIANTS
 
 # --------------------------------------------------------------------- rules
 RATIO_THRESHOLD = 1.0
@@ -200,7 +201,7 @@ def claims():
     """Every claim tested, for both data sets (the Figure 9 N values are each data set's own)."""
     out = []
     for name in datasets.NAMES:
-        s = experiments.SETTINGS[name]
+        s = paper.SETTINGS[name]
         for N in s.prototype_N:
             out.append(Claim(f"fig4_vlmm{N}_vs_first_order", name, "paper", f"ratio of mean E_T, VLMM N = {N} "
                              "/ first order", "substantially better", paper.CLAIMS["fig4"]))
@@ -216,25 +217,6 @@ def claims():
     return out
 
 
-# --------------------------------------------------------------- the pipeline
-#: The structured-model variants. "paper" is Section 4 as written (with our
-#: stated rules where the paper chose by inspection); "improved" changes,
-#: before any replicate was run: keys from recurring pauses (pause_merge at
-#: 8 spacings, the best training key recall of 6, 8 and 10, measured
-#: against the movement labels), M_k smoothed (no zero probability for an
-#: unseen key transition) with N_k by cross-validation on the training key
-#: sequences, and the softmin likelihood (temperature κ at one prototype spacing), since
-#: equation 14 barely separates templates. Not blind: the softmin likelihood
-#: had been seen to help on the committed test sequences first (notebook 06
-#: says so); only the replicates, on fresh data, judge it out of sample.
-VARIANTS = {
-    "paper": dict(),
-    "improved": dict(keys="pauses", key_prior="smoothed", max_memory="auto", likelihood="softmin"),
-}
-#: A diagnosis only (no claim judges it): the paper's variant with the softmin likelihood alone.
-DIAGNOSTIC_VARIANTS = {"softmin only": dict(likelihood="softmin")}
-
-
 def horizon_bands(horizon):
     """The horizon bands of the Figure 10 diagnosis, as slices of T = 1..H: short (T <= 10), middle, long.
 
@@ -243,14 +225,11 @@ def horizon_bands(horizon):
     """
     half = horizon // 2
     return {"T1-10": (0, 10), f"T11-{half}": (10, half), f"T{half + 1}-{horizon}": (half, horizon)}
-#: M_k's memory in Figure 10 (the paper's) and the N values of Figure 9.
-STRUCTURED_N = {"silhouette": 6, "markers": 4}
-SYNTHESIS_N = {"silhouette": (1, 4, 8), "markers": (1, 2, 4)}
 #: Replicates of the study: enough that the share-of-replicates intervals can decide (8 of 10 holding
 #: gives [0.44, 0.97]; 16 of 20 gives [0.56, 0.94]).
 REPLICATES = 20
 #: The study's two conditions (one performer variability each, :func:`condition_variability`): the performer
-#: calibrated on the paper's state counts (:mod:`vlmm.calibration`; the headline data's), and the first
+#: calibrated on the paper's state counts (:mod:`vlmm.study.calibration`; the headline data's), and the first
 #: release's default performer, more variable, as a stress test with fewer replicates (the build's budget).
 CONDITIONS = ("calibrated", "stress test")
 CONDITION_REPLICATES = {"calibrated": REPLICATES, "stress test": 10}
@@ -314,7 +293,7 @@ def replicate(name, r, variability, n_samples=REPLICATE_SAMPLES, every=REPLICATE
     """
     _, _, mc_seed, syn_seed = replicate_seeds(name, r, draw)
     ds, protos = _data(name, r, variability, perturb)
-    s = experiments.SETTINGS[name]
+    s = paper.SETTINGS[name]
     out = {}
     errors = {}
 
@@ -328,7 +307,7 @@ def replicate(name, r, variability, n_samples=REPLICATE_SAMPLES, every=REPLICATE
         errors[N] = score(m)
         out[f"fig4_vlmm{N}_vs_first_order/paper"] = errors[N].overall / errors["first"].overall
         for k in ("n_states", "n_contexts", "n_leaves"):
-            out[f"prototype_N{N}_{k}"] = float(getattr(m.vlmm_, k))
+            out[f"prototype_N{N}_{k}"] = float(getattr(m.vlmm_, f"{k}_"))
     base = errors[5]
     paper_model = None
     bands = horizon_bands(s.horizon)
@@ -355,8 +334,8 @@ def replicate(name, r, variability, n_samples=REPLICATE_SAMPLES, every=REPLICATE
                                                     rng=np.random.default_rng(mc_seed))
         out[f"fig10_oracle_ratio/{variant}"] = oracle.overall / base.overall
     # Keys and templates do not depend on M_k's memory: one fit, M_k refitted per N.
-    for N in experiments.SETTINGS[name].structured_N:
-        out[f"structured_N{N}_n_states"] = float(paper_model.with_max_memory(N).key_model_.n_states)
+    for N in paper.SETTINGS[name].structured_N:
+        out[f"structured_N{N}_n_states"] = float(paper_model.with_max_memory(N).key_model_.n_states_)
     if synthesis:
         for N in SYNTHESIS_N[name]:
             m = paper_model.with_max_memory(N)
@@ -536,7 +515,7 @@ def holding_interval(n_holding, n_replicates, confidence=CONFIDENCE):
 
 #: Fresh Monte Carlo draws of one replicate in :func:`monte_carlo_table`.
 MONTE_CARLO_DRAWS = 5
-#: The files ``python -m vlmm.claims`` writes into ``figures/`` (no notebook writes them).
+#: The files ``python -m vlmm.study.claims`` writes into ``figures/`` (no notebook writes them).
 OUTPUTS = ("claims.csv", "replicates.csv", "regularity.csv", "monte_carlo.csv")
 
 
@@ -579,18 +558,18 @@ def monte_carlo_table(per_replicate, names=datasets.NAMES, r=0, n_draws=MONTE_CA
 
 
 def main(argv=None):
-    """``python -m vlmm.claims`` (run by ``make figures``): the replicate study in both conditions.
+    """``python -m vlmm.study.claims`` (run by ``make figures``): the replicate study in both conditions.
 
     Writes ``claims.csv`` (the verdicts), ``replicates.csv`` (every statistic
     of every replicate) and ``monte_carlo.csv`` (the check of
     :func:`monte_carlo_table`) into ``figures/``. The calibration sweep is
-    ``python -m vlmm.calibration`` (``make calibration``), run apart.
+    ``python -m vlmm.study.calibration`` (``make calibration``), run apart.
     """
     import argparse
     import time
     from pathlib import Path
 
-    from . import _io
+    from .. import _io
     from .paths import FIGURES
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
     parser.add_argument("--replicates", type=int, default=None,

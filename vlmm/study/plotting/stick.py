@@ -1,6 +1,6 @@
 """Side-view stick figures of the gait markers (the humanoid needs a head and arms, which they lack).
 
-The "gait" recording's 14 markers (:data:`vlmm.data.datasets.GAIT_MARKERS`)
+The "gait" recording's 14 markers (:data:`vlmm.study.data.datasets.GAIT_MARKERS`)
 are the trunk (C7 and the jugular notch), the pelvis (four iliac spines) and
 each leg's lateral knee, lateral malleolus, heel and second metatarsal head.
 Drawn from the performer's left, walking to the right: the trunk from the
@@ -36,7 +36,7 @@ def gait_strip(ax, X, names=GAIT_MARKERS, every=10, spacing=0.35, title=None):
     ax : matplotlib Axes
     X : ndarray, shape (n_frames, n_markers, 3)
         Object-centred marker positions in metres (facing +y, z up), e.g.
-        :func:`vlmm.data.motion.from_configuration` of generated C.
+        :func:`vlmm.motion.from_configuration` of generated C.
     names : sequence of str
         Marker names in the order of X's points.
     every : int

@@ -8,7 +8,7 @@ distribution.
 """
 import numpy as np
 
-from .._checks import check_float, check_int, check_rng, check_symbols
+from ..._checks import check_float, check_int, check_rng, check_symbols
 
 
 class ContextTreeSource:

@@ -10,15 +10,14 @@ a fresh position and facing in the capture volume, 50 frames per second,
 marker noise of a few millimetres, and short occlusion gaps.
 
 Acquisition then does what a capture pipeline does, through the code path real
-recordings take (:mod:`vlmm.data.motion`): fills the gaps (:func:`fill_gaps`),
-moves to object-centred coordinates (:func:`object_centred`) and normalises
-into [0, 1] (:func:`to_configuration`).
+recordings take (:mod:`vlmm.motion`): fills the gaps (:func:`vlmm.motion.fill_gaps`),
+moves to object-centred coordinates (:func:`vlmm.motion.object_centred`) and normalises
+into [0, 1] (:func:`vlmm.motion.to_configuration`).
 """
 import numpy as np
 
-from .._checks import check_rng
-from . import motion
-from .motion import SCALE, fill_gaps, from_configuration, to_configuration  # noqa: F401  (public here too)
+from ... import motion
+from ..._checks import check_rng
 from .routine import Movement, Variation, blocks, timeline
 
 FPS = 50
@@ -197,6 +196,6 @@ def object_centred(X):
 def acquire(recording):
     """Gap filling, object-centred coordinates and normalisation: C_t for a recording.
 
-    The same :func:`vlmm.data.motion.from_positions` that real recordings go through.
+    The same :func:`vlmm.motion.from_positions` that real recordings go through.
     """
     return motion.from_positions(recording["raw"], FPS, centre=HIPS, across=HIPS)

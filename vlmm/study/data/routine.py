@@ -133,18 +133,3 @@ def timeline(movements, fps, n_dims, variation, rng, total_frames=None):
 def blocks(spec):
     """Expand ``[(movement, repeats), ...]`` into ``[(movement, rep), ...]``."""
     return [(m, r) for m, count in spec for r in range(count)]
-
-
-def label_runs(labels):
-    """Where each run of equal labels starts and ends (exclusive): the blocks of a routine.
-
-    Examples
-    --------
-    >>> label_runs(["A", "A", "S", "S", "S", "A"])
-    (array([0, 2, 5]), array([2, 5, 6]))
-    """
-    labels = np.asarray(labels)
-    if labels.ndim != 1 or labels.size == 0:
-        raise ValueError(f"labels must be a non-empty 1-D array, got shape {labels.shape}")
-    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
-    return np.concatenate([[0], change]), np.concatenate([change, [labels.size]])

@@ -16,9 +16,9 @@ from cycler import cycler
 from matplotlib import patheffects
 from matplotlib.patches import FancyArrowPatch, Patch
 
-from .. import _io
+from ... import _io
+from ...sequences import runs
 from ..data import tracking
-from ..data.routine import label_runs
 from ..data.tracking import bspline_curve
 from ..paths import FIGURES
 
@@ -133,14 +133,14 @@ def draw_automaton(model, ax, names=None, min_prob=0.0, node_size=0.4, radius=3.
         Draw only these states (and the transitions among them): "part of"
         a larger automaton.
     """
-    show = set(range(model.n_states)) if states is None else {int(q) for q in states}
-    memories = model.states
-    _, ml = model.generate(3 * model.n_states, mode="ml", return_states=True)
-    tail = ml[model.n_states:]  # the walk has settled into its cycle by now
+    show = set(range(model.n_states_)) if states is None else {int(q) for q in states}
+    memories = model.states_
+    _, ml = model.generate(3 * model.n_states_, mode="ml", return_states=True)
+    tail = ml[model.n_states_:]  # the walk has settled into its cycle by now
     ring = [q for q in dict.fromkeys(int(q) for q in tail if q != 0) if q in show]
-    _, walk = model.generate(50 * model.n_states, rng=0, start=0, return_states=True)
+    _, walk = model.generate(50 * model.n_states_, rng=0, start=0, return_states=True)
     inner = [q for q in dict.fromkeys(int(q) for q in walk) if q != 0 and q not in ring and q in show]
-    inner += [q for q in range(1, model.n_states) if q not in ring and q not in inner and q in show]
+    inner += [q for q in range(1, model.n_states_) if q not in ring and q not in inner and q in show]
     if len(ring) < 0.5 * (len(ring) + len(inner)):
         # A short cycle would crowd everything else inside: one circle in visit order.
         order = list(dict.fromkeys(int(q) for q in walk if q in show and q != 0))
@@ -250,7 +250,7 @@ def silhouette(ax, control, color="0.25", alpha=1.0, offset=(0.0, 0.0), edge=Non
 def routine_timeline(ax, labels, fps, y=0.0, height=1.0):
     """A coloured bar per movement block along a time axis in seconds."""
     labels = np.asarray(labels)
-    starts, ends = label_runs(labels)
+    starts, ends = runs(labels)
     for s, e in zip(starts, ends):
         colour = MOVEMENT_COLOURS.get(labels[s], "0.6")
         ax.add_patch(plt.Rectangle((s / fps, y), (e - s) / fps, height, color=colour, lw=0))
@@ -266,7 +266,7 @@ def block_extremes(C, labels):
     A movement's extreme pose, for drawing "key poses" above a timeline.
     """
     labels = np.asarray(labels)
-    starts, ends = label_runs(labels)
+    starts, ends = runs(labels)
     out = []
     for s, e in zip(starts, ends):
         # The first repetition only: up to the next return near the start pose.
@@ -549,9 +549,9 @@ def calibration(table, levels, paper_states):
     Parameters
     ----------
     table : pandas.DataFrame
-        ``figures/calibration.csv`` (:func:`vlmm.calibration.sweep`).
+        ``figures/calibration.csv`` (:func:`vlmm.study.calibration.sweep`).
     levels : pandas.DataFrame
-        ``figures/calibration_levels.csv`` (:func:`vlmm.calibration.levels`).
+        ``figures/calibration_levels.csv`` (:func:`vlmm.study.calibration.levels`).
     paper_states : dict of str to dict of int to int
         The paper's prototype VLMM state counts per data set and N (dotted lines).
 

@@ -1,46 +1,16 @@
-"""The settings of the paper's experiments on our data, and the steps they share.
+"""The steps the study's notebooks share, on the settings of :mod:`vlmm.study.paper`.
 
-One place for the per-data-set choices (λ, number of prototypes, derivative
-window, horizon, seeds) so every notebook makes the same prototypes and token
-sequences from the same data.
+Every notebook makes the same prototypes and token sequences from the same
+data with the same settings (:data:`vlmm.study.paper.SETTINGS`), through
+:func:`prototypes_for` (cached) and :func:`token_sequences`.
 """
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import paper
-from .prototypes import Prototypes, collapse_repeats
-
-
-@dataclass(frozen=True)
-class Setting:
-    name: str
-    lam: float
-    n_prototypes: int
-    window: int
-    horizon: int
-    seed: int
-    prototype_N: tuple
-    structured_N: tuple
-
-
-SETTINGS = {
-    # The Savitzky-Golay window is the smallest odd window (about 0.25 s) for
-    # which fewer than 3% of training tokens are immediate returns a→b→a
-    # (notebook 02), chosen on the first release's data (variability 1) and kept for the calibrated data:
-    # choosing it again there would change the prototypes that the calibration (vlmm.calibration) reads its
-    # state counts from, a loop (on the calibrated silhouettes the rule would pick 5 frames; notebook 02
-    # prints it). The horizon is the paper's 70 frames at 25 fps and 150 (3 s) at 50 fps.
-    "silhouette": Setting("silhouette", lam=paper.DATA["silhouette"]["lam"],
-                          n_prototypes=paper.DATA["silhouette"]["n_prototypes"], window=7,
-                          horizon=70, seed=71, prototype_N=(5, 20), structured_N=(4, 6, 8)),
-    "markers": Setting("markers", lam=paper.DATA["markers"]["lam"],
-                       n_prototypes=paper.DATA["markers"]["n_prototypes"], window=13,
-                       horizon=150, seed=87, prototype_N=(5, 20), structured_N=(2, 4)),
-}
-
+from ..prototypes import Prototypes, smallest_window
+from .paper import SETTINGS
 
 #: How many prototype sets ``prototypes_for`` keeps in its cache: the most recently used, well more
 #: than one full build uses. Older entries (settings nobody uses any more, or keys of an earlier
@@ -67,7 +37,7 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
                         window=s.window if window is None else window,
                         rng=np.random.default_rng(s.seed if seed is None else seed), n_init=n_init)
     if not cache:
-        return protos.fit([protos.augment(seq.C) for seq in dataset.train])
+        return protos.fit(dataset.train)
     import hashlib
     import json
     import platform
@@ -76,7 +46,8 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
     import scipy
     import sklearn
 
-    from . import _io, configuration, paths, prototypes
+    from .. import _io, configuration, prototypes
+    from . import paths
     h = hashlib.sha256()
     for seq in dataset.train:
         h.update(np.ascontiguousarray(seq.C, dtype=float).tobytes())
@@ -99,7 +70,7 @@ def prototypes_for(dataset, setting=None, n_prototypes=None, lam=None, window=No
         except FileNotFoundError:
             pass
         return found
-    protos.fit([protos.augment(seq.C) for seq in dataset.train])
+    protos.fit(dataset.train)
     _io.write_json(path, protos.to_dict())
     _prune_cache(path.parent, CACHE_ENTRIES)
     return protos
@@ -121,18 +92,17 @@ def _prune_cache(folder, keep):
 
 def token_sequences(protos, sequences):
     """Prototype sequences with repeats removed (equation 3), one per sequence."""
-    return [collapse_repeats(protos.assign(protos.augment(seq.C)))[0] for seq in sequences]
+    return [protos.tokens(seq) for seq in sequences]
 
 
 def choose_window(dataset, windows, setting=None, limit=0.03):
     """The derivative window by our rule, on training data only: the smallest with under 3% flicker.
 
     Returns a table of (window, training tokens, flicker) for every window
-    and the chosen one (:func:`vlmm.tuning.smallest_window`, one k-means
+    and the chosen one (:func:`vlmm.prototypes.smallest_window`, one k-means
     restart per window: the rule compares windows, so each gets the same
     cheap treatment).
     """
-    from .tuning import smallest_window
     s = SETTINGS[dataset.name] if setting is None else setting
     return smallest_window(dataset.train, windows, s.n_prototypes, s.lam, rng=s.seed, limit=limit, stop=False)
 
@@ -149,7 +119,44 @@ def derivative_share(protos, sequences):
     return float(var[d:].sum() / var.sum())
 
 
-def flicker(tokens):
-    """Fraction of tokens that return at once to the token before last (a→b→a)."""
-    hits = sum(int(np.sum(t[2:] == t[:-2])) for t in tokens)
-    return hits / sum(max(len(t) - 2, 0) for t in tokens)
+
+# ------------------------------------------- the markers before their occlusion gaps (notebook 11)
+def marker_ground_truth(split="test"):
+    """The synthetic marker sequences as captured before their occlusion gaps, as C.
+
+    The capture is regenerated with the seeds :func:`vlmm.study.data.datasets.load`
+    uses, with no gaps drawn (they are drawn last, so the motion and noise are
+    the same), and normalised as acquisition does (:func:`vlmm.study.data.markers.acquire`).
+
+    Parameters
+    ----------
+    split : {"test", "train"}
+
+    Returns
+    -------
+    list of ndarray, shape (n_frames, 39)
+    """
+    from .data import datasets, markers
+    if split not in ("train", "test"):
+        raise ValueError(f"split must be 'train' or 'test', got {split!r}")
+    return [markers.acquire(rec) for rec in _marker_captures(split, datasets.PARAMS["markers"], gaps=False)]
+
+
+def _marker_captures(split, p, gaps=True):
+    """The raw captures behind ``datasets.load("markers")`` (the seeds of its generator)."""
+    from .data import markers
+    seeds = np.random.SeedSequence(p["seed"]).spawn(p["n_train"] + p["n_test"])
+    seeds = seeds[:p["n_train"]] if split == "train" else seeds[p["n_train"]:]
+    return [markers.capture(np.random.default_rng(s), noise_mm=p["noise_mm"], gap_rate=p["gap_rate"] if gaps else 0.0,
+                            gap_frames=tuple(p["gap_frames"]), variability=p["variability"]) for s in seeds]
+
+
+def marker_columns(names):
+    """The columns of C holding the named markers (:data:`vlmm.study.data.markers.MARKERS`), x, y, z each."""
+    from .data.markers import MARKERS
+    if isinstance(names, str):
+        names = [names]
+    unknown = [n for n in names if n not in MARKERS]
+    if unknown:
+        raise ValueError(f"unknown markers {unknown}; the markers are {MARKERS}")
+    return np.array([3 * MARKERS.index(n) + k for n in names for k in range(3)])

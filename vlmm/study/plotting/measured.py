@@ -1,14 +1,14 @@
 """Figures of the measurements beyond the paper: recognition (Figure 12), occlusion filling (Figure 13)
 and predicting the next foot strike on real gait (notebook 09).
 
-Imported on its own (``from vlmm.plotting import measured``); the house style
-is :func:`vlmm.plotting.setup`.
+Imported on its own (``from vlmm.study.plotting import measured``); the house style
+is :func:`vlmm.study.plotting.setup`.
 """
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Patch
 
-from ..data.routine import label_runs
+from ...sequences import runs
 from .figures import HATCHES, MOVEMENT_COLOURS, MOVEMENT_HATCHES, series
 
 
@@ -21,8 +21,8 @@ def accuracy_bars(ax, table, modes, methods, title=None):
     table : pandas.DataFrame
         ``method, mode, accuracy, n`` rows of one data set.
     modes, methods : list of str
-        Their order; each method keeps its colour and hatch (:data:`~vlmm.plotting.figures.SERIES`,
-        :data:`~vlmm.plotting.figures.HATCHES`, in ``methods`` order), and a group holds the methods that
+        Their order; each method keeps its colour and hatch (:data:`~vlmm.study.plotting.figures.SERIES`,
+        :data:`~vlmm.study.plotting.figures.HATCHES`, in ``methods`` order), and a group holds the methods that
         have a row in it.
     """
     per_group = max(int((table["mode"] == m).sum()) for m in modes)
@@ -59,7 +59,7 @@ def label_rows(ax, rows, fps, title=None):
     """
     for y, (name, labels) in enumerate(rows.items()):
         labels = np.asarray(labels)
-        for a, b in zip(*label_runs(labels)):
+        for a, b in zip(*runs(labels)):
             if labels[a]:
                 ax.broken_barh([(a / fps, (b - a) / fps)], (-y - 0.4, 0.8),
                                facecolor=MOVEMENT_COLOURS.get(labels[a], "0.6"),
@@ -141,7 +141,7 @@ def strike_predictions(ax, frames, truth, predictions, fps, title=None):
     truth : ndarray, shape (n,)
         Frames to the next labelled strike, drawn thick and grey beneath.
     predictions : dict of str to ndarray, shape (n,)
-        Each method's prediction in frames, one line each (:func:`~vlmm.plotting.figures.series` in order).
+        Each method's prediction in frames, one line each (:func:`~vlmm.study.plotting.figures.series` in order).
     fps : float
     title : str, optional
     """

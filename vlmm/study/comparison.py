@@ -1,22 +1,24 @@
 """The paper against the replication: one table, declared row by row.
 
 Every number on our side is read from a CSV a notebook or ``python -m
-vlmm.claims`` wrote into ``figures/`` (never retyped); the paper's come
-from :mod:`vlmm.paper`. A row's verdict comes from a rule: ``same`` or
+vlmm.study.claims`` wrote into ``figures/`` (never retyped); the paper's come
+from :mod:`vlmm.study.paper`. A row's verdict comes from a rule: ``same`` or
 ``differs`` for settings and sizes, the verdict of ``figures/claims.csv``
-(:mod:`vlmm.claims`) for claims, and ``beyond the paper`` for what the paper
+(:mod:`vlmm.study.claims`) for claims, and ``beyond the paper`` for what the paper
 does not report, judged by a rule of its own (:data:`REAL_RULES`,
-``vlmm.recognition.RULES``, ``vlmm.occlusion.RULES``). The ``why`` of a
+``vlmm.comparison.RECOGNITION_RULES``, ``vlmm.comparison.OCCLUSION_RULES``). The ``why`` of a
 "differs" or a failed claim is built from measurements in those CSVs (the
 calibration sweep, the replicates' own diagnoses), not written by hand.
 """
 import numpy as np
 import pandas as pd
 
-from . import experiments, paper
+from .. import occlusion, recognition
+from . import paper
 from .claims import RULES, SYNTHESIS_SAMPLES, claims, horizon_bands
 from .data import datasets
 from .paths import COMMITTED_FIGURES
+from .uncertainty import interval_verdict, sign_test
 
 
 def _read(folder, name):
@@ -43,7 +45,7 @@ def _settings(rows, data):
     _row(rows, "training sequences × seconds", "markers", f"{paper.DATA['markers']['n_train']} × ~25",
          f"{len(mot.train)} × {np.mean([s.seconds for s in mot.train]):.1f}", "same", same)
     for name in datasets.NAMES:
-        s = experiments.SETTINGS[name]
+        s = paper.SETTINGS[name]
         _row(rows, "λ", name, paper.DATA[name]["lam"], s.lam, "same", same)
         _row(rows, "prototypes", name, paper.DATA[name]["n_prototypes"], s.n_prototypes, "same", same)
 
@@ -151,7 +153,7 @@ def fig10_diagnosis(per_replicate, name, variant, condition="calibrated"):
     med = lambda k: _median(per_replicate, name, k, condition)  # noqa: E731
     v = per_replicate[(per_replicate.condition == condition) & (per_replicate.dataset == name)]
     wide = v.pivot_table(index="replicate", columns="statistic", values="value")
-    bands = list(horizon_bands(experiments.SETTINGS[name].horizon))
+    bands = list(horizon_bands(paper.SETTINGS[name].horizon))
     band_text = ", ".join(f"{b.replace('T', 'T = ', 1)} {med(f'fig10_band_ratio_{b}/{variant}'):.2f}" for b in bands)
     short = bands[0]
     softmin_helps = int((wide[f"fig10_band_ratio_{short}/softmin only"] < wide[f"fig10_band_ratio_{short}/paper"]).sum())
@@ -203,7 +205,7 @@ _RATIO_INTERVAL = ("its interval (the 95% paired block bootstrap over test time,
                    "holds 1: inconclusive; not applicable when the two make the same prediction from every test "
                    "frame (they are one model)")
 #: Rules for the real recordings. Each is one performance: the intervals come from resampling its
-#: test part and redrawing the Monte Carlo (:mod:`vlmm.uncertainty`), and every choice of model is
+#: test part and redrawing the Monte Carlo (:mod:`vlmm.study.uncertainty`), and every choice of model is
 #: made on the training part.
 REAL_RULES = {
     "vlmm_vs_first_order": "the ratio of the prototype VLMM's mean E_T over the horizon to the first-order "
@@ -236,7 +238,6 @@ def real_verdicts(comparisons):
     list of dict
         ``quantity, dataset, ours, verdict, why`` per comparison.
     """
-    from .uncertainty import interval_verdict
     out = []
     for r in comparisons.itertuples():
         rule = REAL_RULES[r.comparison]
@@ -276,10 +277,9 @@ def _real_motion(rows, folder):
 
 def _measured_claims(rows, folder):
     """The paper's closing claims it never measured: recognition and help for tracking (notebooks 10, 11)."""
-    from . import occlusion, recognition
-    for prefix, module, name in (("recognition", recognition, "fig12_recognition.csv"),
-                                 ("tracking help", occlusion, "fig13_occlusion.csv")):
-        for r in module.verdicts(_read(folder, name)).itertuples():
+    for prefix, verdicts, name in (("recognition", recognition_verdicts, "fig12_recognition.csv"),
+                                   ("tracking help", occlusion_verdicts, "fig13_occlusion.csv")):
+        for r in verdicts(_read(folder, name)).itertuples():
             _row(rows, f"{prefix}: {r.rule.split('_', 1)[1].replace('_', ' ')}", "both",
                  "claimed, not measured", r.values, r.verdict, f"beyond the paper; rule: {r.text}")
 
@@ -334,3 +334,195 @@ def compact_html(table):
                     f"<td>{escape(stress)}</td></tr><tr><td colspan='6'><details><summary>why</summary>"
                     f"{details}</details></td></tr>")
     return head + "".join(rows) + "</tbody></table>"
+
+
+# ------------------------------------------------------------- recognition (notebook 10)
+OFFLINE_LEVEL = 0.9
+ONLINE_LEVEL = 0.8
+SIGNIFICANCE = 0.05
+#: The rules for the paper-versus-replication table's "beyond the paper" rows.
+#: The offline and online rules were fixed with this module before the numbers
+#: were seen; the comparison with the baselines was first judged on whole
+#: repetitions, where every classifier was at the ceiling (a tie that said
+#: nothing), and was then moved, before it was run, to the prefixes.
+RECOGNITION_RULES = {
+    "recognition_offline": f"the prototype VLMM (N = 5) names the movement of at least {OFFLINE_LEVEL:.0%} of "
+                           f"held-out repetitions, and of their first {recognition.PREFIX_S:g} s, on every data set",
+    "recognition_vs_baselines": f"on the first {recognition.PREFIX_S:g} s of held-out repetitions the prototype VLMM (N = 5) "
+                                "names more segments correctly than the first-order model and than the HMM, on "
+                                "every data set, each by an exact one-sided sign test over the segments only one "
+                                f"of the two names (p < {SIGNIFICANCE:g}); fails if a baseline is better by the "
+                                "same test; inconclusive otherwise, and inconclusive (ceiling) where all three "
+                                "name every segment on every data set",
+    "recognition_online": f"the structured model's template posterior and the VLMM's recent likelihood each "
+                          f"name the movement at {ONLINE_LEVEL:.0%} or more of the test frames on every data set",
+}
+
+
+def _versus(acc_v, acc_b, vlmm_only, baseline_only):
+    """One baseline on one data set: "ceiling", "better", "worse" or "unclear" (for the VLMM)."""
+    if acc_v == 1.0 and acc_b == 1.0:
+        return "ceiling"
+    if vlmm_only > baseline_only and sign_test(vlmm_only, baseline_only, "greater") < SIGNIFICANCE:
+        return "better"
+    if baseline_only > vlmm_only and sign_test(baseline_only, vlmm_only, "greater") < SIGNIFICANCE:
+        return "worse"
+    return "unclear"
+
+
+def recognition_verdicts(table):
+    """The recognition rules (:data:`RECOGNITION_RULES`) called on ``figures/fig12_recognition.csv``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``dataset, method, mode, accuracy, n`` with the method names
+        of :data:`recognition.METHODS` and the modes of :data:`recognition.MODES`, and for the
+        prefix rows of the baselines ``vlmm_only`` and ``method_only``
+        (:func:`vlmm.recognition.paired_counts` against the VLMM, N = 5).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``rule, text, values, verdict`` ("holds", "fails", "inconclusive" or
+        "inconclusive (ceiling)"); ``values`` quotes the accuracies (and
+        counts) the verdict rests on.
+    """
+    import pandas as pd
+    missing = {"dataset", "method", "mode", "accuracy", "n", "vlmm_only", "method_only"} - set(table.columns)
+    if missing:
+        raise ValueError(f"table lacks columns {sorted(missing)}")
+
+    def row(dataset, method, mode):
+        rows = table[(table.dataset == dataset) & (table.method == recognition.METHODS[method]) & (table["mode"] == recognition.MODES[mode])]
+        if len(rows) != 1:
+            raise ValueError(f"table needs one row for {dataset}, {recognition.METHODS[method]}, {recognition.MODES[mode]}; got {len(rows)}")
+        return rows.iloc[0]
+
+    def acc(dataset, method, mode):
+        return float(row(dataset, method, mode).accuracy)
+
+    names = list(dict.fromkeys(table.dataset))
+    rows = []
+    vals = {d: (acc(d, "vlmm", "repetition"), acc(d, "vlmm", "prefix")) for d in names}
+    ok = all(min(v) >= OFFLINE_LEVEL for v in vals.values())
+    rows.append(("recognition_offline", "holds" if ok else "fails",
+                 "; ".join(f"{d} repetitions {r:.3f}, first {recognition.PREFIX_S:g} s {p:.3f}" for d, (r, p) in vals.items())))
+    status, quotes = [], []
+    for d in names:
+        v = acc(d, "vlmm", "prefix")
+        parts = [f"VLMM {v:.3f}"]
+        for key, name in (("first", "first order"), ("hmm", "HMM")):
+            r = row(d, key, "prefix")
+            a, b = int(r.vlmm_only), int(r.method_only)
+            status.append(_versus(v, float(r.accuracy), a, b))
+            p = sign_test(a, b, "greater") if a >= b else sign_test(b, a, "greater")
+            parts.append(f"{name} {float(r.accuracy):.3f} ({a}:{b}, p = {p:.2f})")
+        quotes.append(f"{d} first {recognition.PREFIX_S:g} s: " + ", ".join(parts))
+    verdict = ("inconclusive (ceiling)" if all(s == "ceiling" for s in status) else "fails" if "worse" in status
+               else "holds" if all(s == "better" for s in status) else "inconclusive")
+    rows.append(("recognition_vs_baselines", verdict,
+                 "; ".join(quotes) + " (a:b: segments only the VLMM, only the baseline names)"))
+    on = {d: (acc(d, "structured", "online"), acc(d, "window", "online")) for d in names}
+    rows.append(("recognition_online", "holds" if all(min(v) >= ONLINE_LEVEL for v in on.values()) else "fails",
+                 "; ".join(f"{d} structured {s:.3f}, VLMM window {w:.3f}" for d, (s, w) in on.items())))
+    return pd.DataFrame([dict(rule=r, text=RECOGNITION_RULES[r], values=v, verdict=verdict) for r, verdict, v in rows])
+
+
+# ------------------------------------------------------------- tracking help (notebook 11)
+LONG_S = 1.0
+SHORT_S = 0.5
+#: The rules for the paper-versus-replication table's "beyond the paper" rows,
+#: each the paper's claim (the model helps tracking) at some gaps, so that
+#: "holds" always means the model helps. "The better interpolation" is, at
+#: each gap length and case, whichever of the cubic spline and the straight
+#: line has the lower mean error. (The short-gap rule once stated the
+#: opposite, that the model does not help there, so its "fails" meant the
+#: model helped; it now states the paper's claim like the others.)
+OCCLUSION_RULES = {
+    "occlusion_bridge": f"the bridge's mean error is below the better interpolation's (cubic spline or "
+                        f"straight line) at every gap of {LONG_S:g} s and longer, in every case",
+    "occlusion_extrapolation": "the maximum-likelihood extrapolation's mean error (from before the gap "
+                               "only) is below the better interpolation's at every gap of "
+                               f"{LONG_S:g} s and longer, in every case",
+    "occlusion_short_gaps": f"the paper's claim at short gaps too: at every gap of {SHORT_S:g} s and shorter, "
+                            "in every case, the better model fill (bridge or extrapolation) has a mean error "
+                            "below the better interpolation's",
+}
+
+
+def occlusion_verdicts(table):
+    """The occlusion rules (:data:`OCCLUSION_RULES`) called on ``figures/fig13_occlusion.csv``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``dataset, method, gap_s, mean, mad, n``, methods :data:`vlmm.occlusion.METHODS`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``rule, text, values, verdict`` ("holds": the model helps, as the rule
+        states; or "fails"); ``values`` gives, per case and gap, the ratio of
+        mean errors (model fill / better interpolation, below 1: the model
+        helps) the verdict rests on.
+    """
+    import pandas as pd
+    missing = {"dataset", "method", "gap_s", "mean", "mad", "n"} - set(table.columns)
+    if missing:
+        raise ValueError(f"table lacks columns {sorted(missing)}")
+    wide = table.pivot(index=["dataset", "gap_s"], columns="method", values="mean")
+    if set(occlusion.METHODS) - set(wide.columns):
+        raise ValueError(f"table needs the methods {occlusion.METHODS}")
+    ratio = wide[["extrapolation", "bridge"]].div(wide[list(occlusion.INTERPOLATIONS)].min(axis=1), axis=0)
+    gap = ratio.index.get_level_values("gap_s").to_numpy()
+    long, short = gap >= LONG_S, gap <= SHORT_S
+
+    def quote(sel, methods):
+        return "; ".join(f"{d} {g:g} s: " + ", ".join(f"{m} {ratio.loc[(d, g), m]:.2f}" for m in methods)
+                         for d, g in ratio.index[sel])
+
+    rows = [("occlusion_bridge", bool((ratio.bridge[long] < 1).all()), quote(long, ["bridge"])),
+            ("occlusion_extrapolation", bool((ratio.extrapolation[long] < 1).all()), quote(long, ["extrapolation"])),
+            ("occlusion_short_gaps", bool((ratio[short].min(axis=1) < 1).all()),
+             quote(short, ["extrapolation", "bridge"]))]
+    return pd.DataFrame([dict(rule=r, text=OCCLUSION_RULES[r], values=v, verdict="holds" if ok else "fails")
+                         for r, ok, v in rows])
+
+
+def interpolation_wins(table):
+    """Where an interpolation beats both model fills: the gaps at which the behaviour model does not help.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``dataset, gap_s, interpolation`` (the better one), ``its_mean`` and
+        ``best_model_fill, its_mean_model`` for every (case, gap length) at
+        which the better interpolation's mean error is the lowest of all.
+    """
+    import pandas as pd
+    wide = table.pivot(index=["dataset", "gap_s"], columns="method", values="mean")
+    interp, model = wide[list(occlusion.INTERPOLATIONS)], wide[["extrapolation", "bridge"]]
+    wins = interp.min(axis=1) < model.min(axis=1)
+    out = pd.DataFrame(dict(interpolation=interp.idxmin(axis=1), its_mean=interp.min(axis=1),
+                            best_model_fill=model.idxmin(axis=1), its_mean_model=model.min(axis=1)))
+    return out[wins].reset_index()
+
+
+def crossover(table):
+    """Per case, the shortest gap from which the bridge beats the better interpolation at every longer gap.
+
+    Returns
+    -------
+    pandas.Series
+        Seconds, indexed by ``dataset``; NaN where the bridge is not below at the longest gap.
+    """
+    import pandas as pd
+    wide = table.pivot(index=["dataset", "gap_s"], columns="method", values="mean")
+    better = wide["bridge"] < wide[list(occlusion.INTERPOLATIONS)].min(axis=1)
+    out = {}
+    for d, b in better.groupby(level="dataset", sort=False):
+        b = b.droplevel("dataset").sort_index(kind="stable")
+        tail = np.logical_and.accumulate(b.to_numpy()[::-1])[::-1]   # below at this gap and every longer one
+        out[d] = float(b.index[np.argmax(tail)]) if tail.any() else np.nan
+    return pd.Series(out, name="crossover_s").rename_axis("dataset")

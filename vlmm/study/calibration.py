@@ -2,7 +2,7 @@
 
 The paper reports one training-side number we can match without its data:
 how many states its prototype VLMMs have (N = 5 and 20, ε = 0.0001;
-:data:`vlmm.paper.PROTOTYPE_STATES`). Our synthetic performer's variability
+:data:`vlmm.study.paper.PROTOTYPE_STATES`). Our synthetic performer's variability
 (tempo, amplitude, sway, pose noise, body proportions; 0 is identical
 repetitions, 1 the first release's default) moves those counts a great
 deal, so the level at which they match the paper's is the best stand-in for
@@ -24,8 +24,8 @@ The rule, declared in this module and pinned by a test
   so they pulled the choice to the edge of the grid. That rule was amended
   after its results were seen; this module says so, and notebook 07 too.
 * **two readings of "states"** (:data:`DEFINITIONS`): |Q|, the automaton's
-  states (every substring of a PST context, :attr:`vlmm.VLMM.n_states`), and
-  the prediction suffix tree's nodes (:attr:`vlmm.VLMM.n_contexts`). The
+  states (every substring of a PST context, :attr:`vlmm.VLMM.n_states_`), and
+  the prediction suffix tree's nodes (:attr:`vlmm.VLMM.n_contexts_`). The
   paper's PFSA (Q, Σ, τ, γ, π) counts Q, so |Q| is :data:`PRIMARY`; the
   nodes' level is reported beside it.
 * **the level**: f(v) = the mean over N of log(median count at v / the
@@ -45,7 +45,7 @@ The rule, declared in this module and pinned by a test
   threshold and bigger models). The sweep fits both (:data:`BASES`) and
   reports the level each gives; the nats level is the one used.
 
-``make calibration`` runs the sweep (``python -m vlmm.calibration``) into
+``make calibration`` runs the sweep (``python -m vlmm.study.calibration``) into
 ``figures/calibration.csv`` (every count) and
 ``figures/calibration_levels.csv`` (the levels and intervals), committed;
 ``make figures`` reads them and never reruns the sweep, and a test
@@ -55,8 +55,8 @@ import math
 
 import numpy as np
 
+from ..behaviour import PrototypeVLMM
 from . import experiments, paper
-from .behaviour import PrototypeVLMM
 from .claims import replicate_seeds
 from .data import datasets
 
@@ -75,7 +75,7 @@ DIGITS = 2
 BOOTSTRAP = 2000
 SEED = 2001
 CONFIDENCE = 0.95
-#: The files ``python -m vlmm.calibration`` writes into ``figures/``.
+#: The files ``python -m vlmm.study.calibration`` writes into ``figures/``.
 OUTPUTS = ("calibration.csv", "calibration_levels.csv")
 
 
@@ -96,7 +96,7 @@ def counts(name, r, variability):
             m = PrototypeVLMM(prototypes=protos, max_memory=N, epsilon=paper.EPSILON * factor).fit(ds.train)
             for definition, attribute in DEFINITIONS.items():
                 rows.append(dict(dataset=name, variability=float(variability), replicate=int(r), base=base, N=int(N),
-                                 definition=definition, count=int(getattr(m.vlmm_, attribute))))
+                                 definition=definition, count=int(getattr(m.vlmm_, f"{attribute}_"))))
     return rows
 
 
@@ -225,11 +225,11 @@ def calibrated_levels(folder=None):
 
 
 def main(argv=None):
-    """``python -m vlmm.calibration`` (``make calibration``): the sweep and the calibrated levels, into ``figures/``."""
+    """``python -m vlmm.study.calibration`` (``make calibration``): the sweep and the calibrated levels, into ``figures/``."""
     import argparse
     import time
 
-    from . import _io
+    from .. import _io
     from .paths import FIGURES
     parser = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=None)

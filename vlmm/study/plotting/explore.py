@@ -10,10 +10,11 @@ run to run.
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..._checks import check_float, check_int
+from ...prototypes import flicker
+from ...vlmm import VLMM
 from .. import experiments, paper
-from .._checks import check_float, check_int
 from ..data.sources import toy_routine
-from ..vlmm import VLMM
 from .figures import draw_automaton, memory_histogram
 
 #: The ε values of the primer's slider (0 keeps every context).
@@ -51,11 +52,11 @@ def primer(epsilon=0.02, max_memory=3, slip=0.05):
     loss = [VLMM(max_memory, eps).fit(train, n_symbols=4).log_loss(held_out) for eps in grid]
     m, here = VLMM(max_memory, epsilon).fit(train, n_symbols=4), grid.index(epsilon)
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 5), width_ratios=(1.25, 1))
-    if m.n_states <= 20:
+    if m.n_states_ <= 20:
         draw_automaton(m, left, names=NAMES, min_prob=0.1)
     else:
         memory_histogram(left, m.memory_lengths(), max_memory)
-    left.set_title(f"N = {max_memory}, ε = {epsilon:g}, slip = {slip:g}: {m.n_states} states", fontsize=9)
+    left.set_title(f"N = {max_memory}, ε = {epsilon:g}, slip = {slip:g}: {m.n_states_} states", fontsize=9)
     right.plot(range(len(grid)), loss, marker="o", color="0.6")
     right.plot(here, loss[here], "o", ms=10, color="C3")
     right.axhline(VLMM(1, 0.0).fit(train, n_symbols=4).log_loss(held_out), ls="--", color="0.3",
@@ -64,7 +65,7 @@ def primer(epsilon=0.02, max_memory=3, slip=0.05):
     right.set(xlabel="ε", ylabel="held-out log-loss (bits/token)", title="held-out log-loss against ε")
     right.legend()
     fig.tight_layout()
-    print(f"N = {max_memory}, ε = {epsilon:g}, slip = {slip:g}: {m.n_states} states, {m.n_contexts} contexts; "
+    print(f"N = {max_memory}, ε = {epsilon:g}, slip = {slip:g}: {m.n_states_} states, {m.n_contexts_} contexts; "
           f"held-out log-loss {loss[here]:.3f} bits/token")
     plt.show()
 
@@ -77,15 +78,15 @@ def prototypes(dataset, n_prototypes=None, lam=None):
     dataset : Dataset
         ``datasets.load(...)``.
     n_prototypes : int, optional
-        Default: the data set's setting (:data:`vlmm.experiments.SETTINGS`, the paper's).
+        Default: the data set's setting (:data:`vlmm.study.paper.SETTINGS`, the paper's).
     lam : float, optional
         λ; default: the data set's setting.
 
     Only the data set's own setting goes through the prototype cache
-    (:func:`vlmm.experiments.prototypes_for`): each move of a slider is a
+    (:func:`vlmm.study.experiments.prototypes_for`): each move of a slider is a
     one-off, computed afresh and not stored.
     """
-    s = experiments.SETTINGS[dataset.name]
+    s = paper.SETTINGS[dataset.name]
     n_prototypes = s.n_prototypes if n_prototypes is None else check_int(n_prototypes, "n_prototypes", minimum=1)
     lam = s.lam if lam is None else check_float(lam, "lam", minimum=1e-12)
     p = experiments.prototypes_for(dataset, n_prototypes=n_prototypes, lam=lam,
@@ -93,12 +94,12 @@ def prototypes(dataset, n_prototypes=None, lam=None):
     tokens = experiments.token_sequences(p, dataset.train)
     frames, n_tokens = sum(len(q) for q in dataset.train), sum(map(len, tokens))
     print(f"{n_prototypes} prototypes, λ = {lam:g}: {n_tokens} tokens ({frames / n_tokens:.1f} frames per token), "
-          f"a→b→a {100 * experiments.flicker(tokens):.1f}%, λĊ holds "
+          f"a→b→a {100 * flicker(tokens):.1f}%, λĊ holds "
           f"{100 * experiments.derivative_share(p, dataset.train):.0f}% of the variance of F")
     fig, axes = plt.subplots(1, 2, figsize=(8, 2.8), sharey=True)
     for ax, N in zip(axes, s.prototype_N):
         m = VLMM(N, paper.EPSILON).fit(tokens, n_symbols=n_prototypes)
-        memory_histogram(ax, m.memory_lengths(), N, title=f"{dataset.name}, N = {N}: {m.n_states} states")
+        memory_histogram(ax, m.memory_lengths(), N, title=f"{dataset.name}, N = {N}: {m.n_states_} states")
     fig.tight_layout()
     plt.show()
 
@@ -126,7 +127,7 @@ def primer_sliders():
 
 def prototypes_sliders(dataset):
     """Sliders for the number of prototypes and λ driving :func:`prototypes` (in a live notebook)."""
-    s = experiments.SETTINGS[dataset.name]
+    s = paper.SETTINGS[dataset.name]
     return _sliders(
         lambda n_prototypes, lam: prototypes(dataset, n_prototypes, lam),
         "Sliders for the number of prototypes and λ appear here when this notebook runs in Jupyter.",

@@ -5,9 +5,9 @@ paper's configuration vectors: fill occlusion gaps (:func:`fill_gaps`),
 optionally resample (:func:`resample`), move to object-centred coordinates
 (:func:`object_centred`) and normalise with a fixed scale into [0, 1]
 (:func:`to_configuration`). :func:`from_positions` does all four;
-:mod:`vlmm.data.markers` uses it for the synthetic markers.
+:mod:`vlmm.study.data.markers` uses it for the synthetic markers.
 
->>> from vlmm.data import motion
+>>> from vlmm import motion
 >>> rec = motion.read_bvh("walk.bvh", units="cm")        # doctest: +SKIP
 >>> C = motion.from_positions(rec.positions, rec.fps, up="y", target_fps=50)  # doctest: +SKIP
 
@@ -31,7 +31,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
-from .._checks import check_array, check_float, check_index_array
+from ._checks import check_array, check_float, check_index_array
 
 # Length in metres that maps onto [0, 1]: object-centred coordinates within
 # ±SCALE/2 of the centre. Fixed, not fitted per sequence, so that the same

@@ -1,16 +1,16 @@
 """Measuring behaviour models against labelled data: analysis that is not the model itself.
 
 The models never see movement labels. These functions use the labels of
-training or test sequences (:class:`vlmm.data.datasets.Sequence`) to say what
+training or test sequences (:class:`vlmm.study.data.datasets.Sequence`) to say what
 a model learned or generated: which movement each template belongs to, which
 movement each generated frame looks like, and whether synthetic routines
 follow the real routine's order (the claim of the paper's Figure 9).
 """
 import numpy as np
 
-from . import _ties
-from .data.routine import label_runs
-from .prototypes import nearest
+from .. import _ties
+from ..prototypes import nearest
+from ..sequences import runs
 
 
 def nearest_labels(C, sequences):
@@ -121,7 +121,7 @@ def key_recall(model, sequences):
         keys = model.key_of_[tokens]
         visit = keys >= 0
         frames, keys = starts[visit], keys[visit]
-        for a, b in zip(*label_runs([f"{lab}/{r}" for lab, r in zip(s.labels, s.rep)])):
+        for a, b in zip(*runs([f"{lab}/{r}" for lab, r in zip(s.labels, s.rep)])):
             inside = keys[(frames >= a) & (frames < b)]
             found.setdefault(str(s.labels[a]), []).append(set(inside.tolist()))
     rows = []
@@ -175,7 +175,7 @@ def block_keys(model, sequence):
     visit = keys >= 0
     frames, keys = starts[visit], keys[visit]
     rows = []
-    for a, b in zip(*label_runs(sequence.labels)):
+    for a, b in zip(*runs(sequence.labels)):
         inside = keys[(frames >= a) & (frames < b)]
         rows.append(dict(start=int(a), movement=str(sequence.labels[a]),
                          after=rows[-1]["movement"] if rows else "",
@@ -225,7 +225,7 @@ def templates_per_repetition(model, sequences, labels=None):
             instances[lab] = instances.get(lab, 0) + members.size
     reps = {}
     for s in sequences:
-        for a, b in zip(*label_runs(s.labels)):
+        for a, b in zip(*runs(s.labels)):
             lab = str(s.labels[a])
             reps[lab] = reps.get(lab, 0) + np.unique(s.rep[a:b]).size
     return {lab: instances[lab] / reps[lab] for lab in instances if lab in reps}
@@ -300,7 +300,7 @@ def order_fractions(blocks, routine):
         routine's final block (a block that follows the routine's last two
         movements in that order): the training sequences end there, so what
         follows is not the routine's to say (``n_after_end`` of them). The
-        claim's rule reads this share (:mod:`vlmm.claims`).
+        claim's rule reads this share (:mod:`vlmm.study.claims`).
         ``order``: of every three consecutive blocks whose first two the
         routine continues (all but its final pair), the share that are three
         consecutive blocks of the routine: the progression the paper means
@@ -465,8 +465,8 @@ def oracle_prediction_error(model, sequences, horizon, n_samples=50, rng=None, e
     -------
     PredictionError
     """
-    from .prediction import PredictionError, chain_errors
-    from ._checks import check_rng
+    from .._checks import check_rng
+    from ..prediction import PredictionError, chain_errors
     rng = check_rng(rng)
     P = model.prototypes_
     errors = []

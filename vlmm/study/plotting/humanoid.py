@@ -9,8 +9,8 @@ display needed); the same input gives the same pixels.
 Two skeletons are drawn: :data:`HUMANOID`, the 13 markers of the synthetic
 capture (and of the "acting" recording, whose joints are in their order),
 and :data:`GAIT`, the 14 lower-body markers of the "gait" recording
-(:data:`vlmm.data.datasets.GAIT_MARKERS`: trunk, pelvis and legs, no head or
-arms), its left leg red and its right leg blue as in :mod:`vlmm.plotting.stick`.
+(:data:`vlmm.study.data.datasets.GAIT_MARKERS`: trunk, pelvis and legs, no head or
+arms), its left leg red and its right leg blue as in :mod:`vlmm.study.plotting.stick`.
 """
 import os
 
@@ -21,7 +21,7 @@ from dataclasses import dataclass  # noqa: E402
 import numpy as np  # noqa: E402
 import pyvista as pv  # noqa: E402
 
-from .. import _io  # noqa: E402
+from ... import _io  # noqa: E402
 from ..data.datasets import GAIT_MARKERS  # noqa: E402
 from ..data.markers import BONES, MARKERS  # noqa: E402
 
@@ -154,7 +154,7 @@ def render(poses, window_size=(260, 340), skeleton=HUMANOID):
     ----------
     poses : sequence of ndarray, shape (n_markers, 3)
         Markers in the order of ``skeleton.names`` (for :data:`HUMANOID`,
-        :data:`vlmm.data.markers.MARKERS`), metres, object-centred.
+        :data:`vlmm.study.data.markers.MARKERS`), metres, object-centred.
     window_size : (int, int)
     skeleton : Skeleton
         :data:`HUMANOID` or :data:`GAIT`.
@@ -191,17 +191,17 @@ def synthesis_strips(X_gait, X_acting, fps_gait, fps_acting, source="the prototy
     """Synthesised gait and acting on one figure (notebook 09): side-view sticks and rendered humanoids.
 
     (a) The whole gait sequence every 0.1 s as stick figures
-    (:func:`vlmm.plotting.stick.gait_strip`), (b) its first second rendered
+    (:func:`vlmm.study.plotting.stick.gait_strip`), (b) its first second rendered
     every 0.1 s with :data:`GAIT`, (c) the acting sequence rendered every
     second with :data:`HUMANOID`.
 
     Parameters
     ----------
     X_gait : ndarray, shape (n_frames, 14, 3)
-        Gait markers in the order of :data:`vlmm.data.datasets.GAIT_MARKERS`,
-        object-centred metres (:func:`vlmm.data.motion.from_configuration`).
+        Gait markers in the order of :data:`vlmm.study.data.datasets.GAIT_MARKERS`,
+        object-centred metres (:func:`vlmm.motion.from_configuration`).
     X_acting : ndarray, shape (n_frames, 13, 3)
-        Acting joints in the order of :data:`vlmm.data.markers.MARKERS`.
+        Acting joints in the order of :data:`vlmm.study.data.markers.MARKERS`.
     fps_gait, fps_acting : int
         Frame rates (0.1 s of gait is ``fps_gait // 10`` frames).
     source : str

@@ -19,7 +19,7 @@ import cv2
 import numpy as np
 from scipy.interpolate import BSpline
 
-from .._checks import check_int
+from ..._checks import check_int
 
 
 def _foreground(frame, background, threshold=30.0, open_px=3, close_px=7):

@@ -7,7 +7,7 @@ then right, the other arm over the head) four times, exercise B (squat, feet
 planted) four times, and S four times again: 40 s at 25 frames per second.
 The test routine repeats each three times. The frames are rendered with
 OpenCV onto a textured background with sensor noise, ready for
-:mod:`vlmm.data.tracking`.
+:mod:`vlmm.study.data.tracking`.
 """
 from dataclasses import dataclass, field
 
@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 from scipy.ndimage import gaussian_filter
 
-from .._checks import check_int, check_rng
+from ..._checks import check_int, check_rng
 from .routine import Movement, Variation, blocks, timeline
 
 FPS = 25
@@ -40,7 +40,6 @@ B = Movement("B", 2.5, extremes=(_pose(drop=30.0, l_shoulder=0.5, r_shoulder=0.5
                                        l_elbow=0.5, r_elbow=0.5),))
 S = Movement("S", 2.7, extremes=(_pose(trunk=-0.42, r_shoulder=1.95, r_elbow=0.35, l_shoulder=0.3),
                                  _pose(trunk=0.42, l_shoulder=1.95, l_elbow=0.35, r_shoulder=0.3)))
-MOVEMENTS = {"A": A, "B": B, "S": S}
 VARIATION = Variation(tempo=0.10, amplitude=0.08,
                       sway=_pose(trunk=0.02, shift=2.0), sway_seconds=7.0,
                       noise=_pose(trunk=0.012, l_shoulder=0.03, r_shoulder=0.03,

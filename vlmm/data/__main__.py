@@ -1,6 +1,0 @@
-"""``python -m vlmm.data`` (``make data``): generate the synthetic data sets and fetch the real ones."""
-import sys
-
-from .datasets import main
-
-sys.exit(main())
