@@ -253,3 +253,66 @@ def test_bad_input(toy):
         comparison.recognition_verdicts(pd.DataFrame(dict(dataset=["x"])))
     with pytest.raises(TypeError, match="cannot score"):
         recognition.log_likelihood(object(), test[0].C)
+
+
+# ------------------------------------------------- the harder task and the majority baseline
+#: sha256 of the recognition rules' text and settings, pinned on 2026-12-17 before the fresh-performer task
+#: and the majority and N = 0 baselines were first run (notebook 10): a change to a rule shows here.
+RULES_DIGEST = "09a6fde0d8cfbefd"
+
+
+def _rules_text():
+    return repr((comparison.RECOGNITION_RULES, comparison.BASELINE_RULES, comparison.FRESH_PREFIX_S,
+                 comparison.FRESH_SEEDS, comparison.FRESH_MODE, comparison.OFFLINE_LEVEL, comparison.ONLINE_LEVEL,
+                 comparison.SIGNIFICANCE, recognition.PREFIX_S))
+
+
+def test_the_recognition_rules_are_pinned():
+    import hashlib
+    assert hashlib.sha256(_rules_text().encode()).hexdigest()[:16] == RULES_DIGEST
+
+
+def _baseline_table(fresh=(0.9, 0.7, 0.6, 0.8, 0.4), counts=((12, 1), (14, 2), (9, 1)), majority_online=0.3):
+    """Rows of fig12_recognition.csv for the baseline rules: ``fresh`` the accuracies of VLMM, first order, N = 0,
+    HMM and majority on the fresh performers, ``counts`` the (vlmm_only, method_only) of the first three."""
+    rows = []
+    for d in ("silhouette", "markers"):
+        for (key, acc), paired in zip(zip(("vlmm", "first", "bag", "hmm", "majority"), fresh),
+                                      [(0, 0), *counts, (0, 0)]):
+            rows.append(dict(dataset=d, method=recognition.METHODS[key], mode=comparison.FRESH_MODE, accuracy=acc,
+                             n=60, vlmm_only=paired[0], method_only=paired[1]))
+        for key, acc in (("structured", 0.9), ("window_first", 0.85), ("window", 0.88), ("majority", majority_online)):
+            rows.append(dict(dataset=d, method=recognition.METHODS[key], mode="online", accuracy=acc, n=500,
+                             vlmm_only=np.nan, method_only=np.nan))
+    return pd.DataFrame(rows)
+
+
+def test_baseline_verdicts_follow_the_rules():
+    v = comparison.recognition_baseline_verdicts(_baseline_table()).set_index("rule")
+    assert v.verdict.to_dict() == {"recognition_fresh_performers": "holds", "recognition_above_majority": "holds"}
+    assert "N = 0 0.600 (14:2, p = 0.002)" in v.loc["recognition_fresh_performers", "values"]   # counts quoted
+    # 12:1 is p = 0.0017; 6:3 is p = 0.25: inconclusive; the baseline ahead 1:9 (p = 0.011): fails.
+    assert comparison.recognition_baseline_verdicts(_baseline_table(counts=((12, 1), (6, 3), (9, 1)))).verdict.iloc[0] \
+        == "inconclusive"
+    assert comparison.recognition_baseline_verdicts(_baseline_table(counts=((12, 1), (1, 9), (9, 1)))).verdict.iloc[0] \
+        == "fails"
+    # The majority class at or above any recogniser: fails (offline on the fresh performers, or online).
+    assert comparison.recognition_baseline_verdicts(_baseline_table(fresh=(0.9, 0.7, 0.6, 0.8, 0.6))).verdict.iloc[1] \
+        == "fails"
+    assert comparison.recognition_baseline_verdicts(_baseline_table(majority_online=0.86)).verdict.iloc[1] == "fails"
+    with pytest.raises(ValueError, match="needs one row"):
+        comparison.recognition_baseline_verdicts(_baseline_table().query("method != 'majority class'"))
+    with pytest.raises(ValueError, match="lacks columns"):
+        comparison.recognition_baseline_verdicts(pd.DataFrame(dict(dataset=["x"])))
+
+
+def test_majority_class_names_the_most_common_movement():
+    s = Sequence(np.zeros((10, 2)), np.array(list("AAAABBBBBB")), np.array([0, 0, 1, 1, 0, 0, 0, 1, 1, 1]), fps=2)
+    m = recognition.MajorityClass().fit([s])
+    assert m.majority("frames") == "B" and m.majority("repetition") == "A"   # tie of 2 repetitions: the first
+    assert m.frame_counts_ == {"A": 4, "B": 6}
+    table = m.classify_segments([s], "prefix", 1.0)
+    assert table.predicted.tolist() == ["A"] * 4 and table.margin.isna().all()
+    assert m.online(np.zeros((3, 2))).tolist() == ["B"] * 3
+    with pytest.raises(NotFittedError):
+        recognition.MajorityClass().online(np.zeros((3, 2)))

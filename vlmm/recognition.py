@@ -65,7 +65,8 @@ BY = ("block", "repetition", "window", "prefix")
 PREFIX_S = 0.5
 #: Method names as they appear in ``figures/fig12_recognition.csv``.
 METHODS = {"first": "prototype VLMM N=1 (first order)", "vlmm": "prototype VLMM N=5",
-           "hmm": "Gaussian HMM", "structured": "structured model, template posterior",
+           "hmm": "Gaussian HMM", "bag": "prototype VLMM N=0 (bag of prototypes)", "majority": "majority class",
+           "structured": "structured model, template posterior",
            "window_first": "prototype VLMM N=1, recent tokens", "window": "prototype VLMM N=5, recent tokens"}
 MODES = {"block": "offline, block", "repetition": "offline, repetition", "window": "offline, 1 s",
          "prefix": f"offline, first {PREFIX_S:g} s", "online": "online"}
@@ -393,6 +394,69 @@ class MovementModels:
         out = np.full(len(scores), "", dtype=object)
         out[decided] = np.array(self.movements_)[np.argmax(scores[decided], axis=1)]
         return out.astype(str)
+
+
+class MajorityClass:
+    """The majority-class baseline: every segment, or every frame, is named the movement most common in training.
+
+    What a recogniser scores by knowing only how often each movement occurs:
+    offline, the movement with the most training segments of the kind
+    classified (repetitions for ``by="prefix"``); online, the movement with
+    the most training frames. Ties go to the first movement in sorted order.
+
+    Attributes (after fit)
+    ----------------------
+    movements_ : list of str
+        The movements, sorted.
+    frame_counts_ : dict of str to int
+        Training frames of each movement.
+
+    Examples
+    --------
+    >>> from vlmm.sequences import Sequence
+    >>> s = Sequence(np.zeros((6, 1)), np.array(list("AABBBB")), np.array([0, 1, 0, 0, 1, 1]), fps=1)
+    >>> m = MajorityClass().fit([s])
+    >>> m.online(np.zeros((3, 1))).tolist(), m.majority("repetition")
+    (['B', 'B', 'B'], 'A')
+    """
+
+    def fit(self, sequences):
+        """Count the movements of labelled training sequences (list of Sequence)."""
+        self.train_ = _check_labelled(sequences)
+        labels = np.concatenate([s.labels for s in self.train_]).astype(str)
+        self.movements_ = sorted(set(labels.tolist()))
+        self.frame_counts_ = {m: int(np.sum(labels == m)) for m in self.movements_}
+        return self
+
+    def _check_fitted(self):
+        if not hasattr(self, "movements_"):
+            raise not_fitted("this MajorityClass is not fitted yet: call fit(sequences) first")
+
+    def majority(self, by="frames", seconds=1.0):
+        """The movement most common in training: by frames, or by training segments of a kind (:func:`segments`)."""
+        self._check_fitted()
+        if by == "frames":
+            counts = self.frame_counts_
+        else:
+            segs = segments(self.train_, by, seconds)
+            counts = {m: sum(s.label == m for s in segs) for m in self.movements_}
+        return max(self.movements_, key=lambda m: (counts[m], -self.movements_.index(m)))
+
+    def classify_segments(self, sequences, by="block", seconds=1.0):
+        """Name every segment of labelled sequences the majority movement: the columns of
+        :meth:`MovementModels.classify_segments` (``margin`` NaN: the baseline has no scores)."""
+        import pandas as pd
+        sequences = _check_labelled(sequences)
+        segs = segments(sequences, by, seconds)
+        label = self.majority(by, seconds)
+        return pd.DataFrame(dict(sequence=[s.sequence for s in segs], start=[s.start for s in segs],
+                                 stop=[s.stop for s in segs], label=np.array([s.label for s in segs]),
+                                 predicted=np.full(len(segs), label), margin=np.full(len(segs), np.nan)))
+
+    def online(self, C, window=None):
+        """The majority movement (by training frames) at every frame of C (``window`` is ignored)."""
+        n = check_array(C, "C", ndim=2).shape[0]
+        return np.full(n, self.majority("frames"))
 
 
 # ---------------------------------------------------------- choices on training data

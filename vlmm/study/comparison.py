@@ -278,6 +278,7 @@ def _real_motion(rows, folder):
 def _measured_claims(rows, folder):
     """The paper's closing claims it never measured: recognition and help for tracking (notebooks 10, 11)."""
     for prefix, verdicts, name in (("recognition", recognition_verdicts, "fig12_recognition.csv"),
+                                   ("recognition", recognition_baseline_verdicts, "fig12_recognition.csv"),
                                    ("tracking help", occlusion_verdicts, "fig13_occlusion.csv")):
         for r in verdicts(_read(folder, name)).itertuples():
             _row(rows, f"{prefix}: {r.rule.split('_', 1)[1].replace('_', ' ')}", "both",
@@ -368,6 +369,84 @@ def _versus(acc_v, acc_b, vlmm_only, baseline_only):
     if baseline_only > vlmm_only and sign_test(baseline_only, vlmm_only, "greater") < SIGNIFICANCE:
         return "worse"
     return "unclear"
+
+
+#: The harder offline task, fixed before it was run (the first tasks were all at the ceiling, and a model
+#: with no memory at all tied there: they test which poses occur, not their order). Performers the models
+#: never saw, made as the data sets are (:func:`vlmm.study.data.datasets.synthesise` with these seeds, at
+#: the calibrated variability: the silhouettes rendered and tracked, the markers captured with their noise
+#: and gaps filled), every sequence of each; the first ``FRESH_PREFIX_S`` seconds of every repetition are
+#: classified by the models fitted on the committed training data.
+FRESH_PREFIX_S = 0.3
+FRESH_SEEDS = (5001, 5002, 5003)
+FRESH_MODE = f"fresh performers, first {FRESH_PREFIX_S:g} s"
+#: The rules of the harder task and of the majority-class baseline, written with :data:`FRESH_SEEDS`
+#: before either was run. The bag of prototypes (N = 0) knows which prototypes occur and how often, not
+#: their order: beating it is what shows that the VLMM's memory helps recognition.
+BASELINE_RULES = {
+    "recognition_fresh_performers": f"on the first {FRESH_PREFIX_S:g} s of every repetition of {len(FRESH_SEEDS)} "
+                                    "fresh performers, the prototype VLMM (N = 5) names more segments correctly "
+                                    "than the first-order model, than the bag of prototypes (N = 0) and than the "
+                                    "HMM, on every data set, each by an exact one-sided sign test over the "
+                                    f"segments only one of the two names (p < {SIGNIFICANCE:g}); fails if one of "
+                                    "them is better by the same test; inconclusive otherwise",
+    "recognition_above_majority": "every recogniser's accuracy is above the majority-class baseline's (the "
+                                  "movement most common in training), on the fresh performers' first "
+                                  f"{FRESH_PREFIX_S:g} s and online on the test frames, on every data set",
+}
+
+
+def recognition_baseline_verdicts(table):
+    """The rules of :data:`BASELINE_RULES` called on ``figures/fig12_recognition.csv``.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        As for :func:`recognition_verdicts`, with rows of mode :data:`FRESH_MODE` for the methods
+        ``vlmm, first, bag, hmm, majority`` of :data:`vlmm.recognition.METHODS` (the baselines with
+        ``vlmm_only, method_only`` against the VLMM) and an ``online`` row of the majority class.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``rule, text, values, verdict``.
+    """
+    missing = {"dataset", "method", "mode", "accuracy", "n", "vlmm_only", "method_only"} - set(table.columns)
+    if missing:
+        raise ValueError(f"table lacks columns {sorted(missing)}")
+    M = recognition.METHODS
+
+    def row(dataset, method, mode):
+        rows = table[(table.dataset == dataset) & (table.method == M[method]) & (table["mode"] == mode)]
+        if len(rows) != 1:
+            raise ValueError(f"table needs one row for {dataset}, {M[method]}, {mode}; got {len(rows)}")
+        return rows.iloc[0]
+
+    names = list(dict.fromkeys(table.dataset))
+    status, quotes = [], []
+    for d in names:
+        v = float(row(d, "vlmm", FRESH_MODE).accuracy)
+        parts = [f"VLMM {v:.3f}"]
+        for key, label in (("first", "first order"), ("bag", "N = 0"), ("hmm", "HMM")):
+            r = row(d, key, FRESH_MODE)
+            a, b = int(r.vlmm_only), int(r.method_only)
+            status.append(_versus(v, float(r.accuracy), a, b))
+            p = sign_test(a, b, "greater") if a >= b else sign_test(b, a, "greater")
+            parts.append(f"{label} {float(r.accuracy):.3f} ({a}:{b}, p = {p:.3f})")
+        quotes.append(f"{d} ({int(row(d, 'vlmm', FRESH_MODE).n)} segments): " + ", ".join(parts))
+    fresh = ("fails" if "worse" in status else "holds" if all(s == "better" for s in status) else "inconclusive")
+    above, notes = True, []
+    for d in names:
+        for mode, methods in ((FRESH_MODE, ("vlmm", "first", "bag", "hmm")),
+                              ("online", ("structured", "window_first", "window"))):
+            base = float(row(d, "majority", mode).accuracy)
+            accs = {m: float(row(d, m, mode).accuracy) for m in methods}
+            above &= all(a > base for a in accs.values())
+            notes.append(f"{d} {mode}: majority {base:.3f}, lowest other {min(accs.values()):.3f}")
+    rows = [("recognition_fresh_performers", fresh, "; ".join(quotes) + " (a:b: segments only the VLMM, only the "
+             "baseline names)"),
+            ("recognition_above_majority", "holds" if above else "fails", "; ".join(notes))]
+    return pd.DataFrame([dict(rule=r, text=BASELINE_RULES[r], values=v, verdict=verdict) for r, verdict, v in rows])
 
 
 def recognition_verdicts(table):
