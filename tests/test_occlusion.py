@@ -77,10 +77,19 @@ def test_on_a_regular_motion_the_bridge_beats_the_line_on_long_gaps(eight):
     model, C = eight
     table, errors = occlusion.occlusion_errors(model, [C], 25, gaps_s=(2.0,), n_gaps=30, rng=np.random.default_rng(4),
                                                n_samples=30)
-    assert list(table.method) == list(occlusion.METHODS) and (table.n == 30).all()
+    assert list(table.method) == [*occlusion.METHODS, "hermite", "hold", "velocity"] and (table.n == 30).all()
     mean = table.set_index("method")["mean"]
     assert mean["bridge"] < 0.7 * mean["linear"]
     assert errors[("bridge", 2.0)].shape == (30,)
+    # With the training data and a first-order model, the same-information and causal baselines join in, on
+    # the same gaps; without overlap, fewer gaps fit (each with its frames either side).
+    first = PrototypeVLMM(prototypes=model.prototypes_, max_memory=1, epsilon=0.0).fit(eight_train(model))
+    table, errors = occlusion.occlusion_errors(model, [C], 25, gaps_s=(2.0,), n_gaps=30, rng=np.random.default_rng(4),
+                                               n_samples=10, train=eight_train(model), first_order=first,
+                                               columns=[0], overlap=False)
+    assert set(table.method) == set(occlusion.ALL_METHODS)
+    n = int(table.n.iloc[0])
+    assert (table.n == n).all() and n < 30 and all(e.shape == (n,) for e in errors.values())
 
 
 def test_marker_ground_truth_is_the_capture_before_its_gaps():
@@ -119,21 +128,55 @@ def _table(bridge=(0.9, 0.5, 0.4), extrapolation=(1.5, 0.9, 1.1), linear=(0.5, 1
     return pd.DataFrame(rows)
 
 
+def _paired(bridge=((0.9, 0.8, 1.1), (0.5, 0.4, 0.6), (0.4, 0.3, 0.5)), extrapolation=((1.5, 1.2, 1.9), (0.9, 0.7, 1.2),
+            (0.7, 0.6, 0.8))):
+    """fig13_occlusion_paired.csv rows at gaps 0.2, 1 and 2 s for cases a and b: ``bridge`` and ``extrapolation``
+    the (ratio, low, high) against their best baseline; a second, weaker baseline beside each."""
+    rows = []
+    for d in ("a", "b"):
+        for model, values, baselines in (("bridge", bridge, ("lookup", "spline")),
+                                         ("extrapolation", extrapolation, ("velocity", "hold"))):
+            for g, (ratio, low, high) in zip((0.2, 1.0, 2.0), values):
+                rows.append(dict(dataset=d, gap_s=g, model=model, baseline=baselines[0], ratio=ratio, low=low,
+                                 high=high, n=10, model_mean=ratio, baseline_mean=1.0))
+                rows.append(dict(dataset=d, gap_s=g, model=model, baseline=baselines[1], ratio=0.1, low=0.05,
+                                 high=0.2, n=10, model_mean=ratio, baseline_mean=9.0))
+    return pd.DataFrame(rows)
+
+
 def test_verdicts_and_crossover():
-    v = comparison.occlusion_verdicts(_table()).set_index("rule").verdict.to_dict()
-    # At the short gap (0.2 s) the line (0.5) beats both model fills (0.9, 1.5): the paper's claim fails there.
-    assert v == {"occlusion_bridge": "holds", "occlusion_extrapolation": "fails", "occlusion_short_gaps": "fails"}
-    # "holds" means the model helps, as the rule says: one model fill below the line at the short gap is enough.
-    helps = comparison.occlusion_verdicts(_table(bridge=(0.4, 0.5, 0.4))).set_index("rule").verdict
-    assert helps["occlusion_short_gaps"] == "holds"
-    assert comparison.occlusion_verdicts(_table(extrapolation=(0.45, 0.9, 1.1))).set_index("rule").verdict[
-        "occlusion_short_gaps"] == "holds"
+    v = comparison.occlusion_verdicts(_paired()).set_index("rule")
+    # Against its best baseline (the lowest mean, not the weaker one beside it): the bridge's intervals at 1 and 2 s
+    # lie below 1 (holds); at 0.2 s the interval straddles 1 (inconclusive); the extrapolation's 1 s interval
+    # straddles 1 (inconclusive).
+    assert v.verdict.to_dict() == {"occlusion_bridge": "holds", "occlusion_extrapolation": "inconclusive",
+                                   "occlusion_short_gaps": "inconclusive"}
+    assert "a 1 s: against lookup 0.50 [0.40, 0.60]" in v.loc["occlusion_bridge", "values"]
+    worse = comparison.occlusion_verdicts(_paired(bridge=((1.3, 1.1, 1.5), (0.5, 0.4, 0.6), (1.2, 1.05, 1.4))))
+    assert worse.set_index("rule").verdict[["occlusion_bridge", "occlusion_short_gaps"]].tolist() == ["fails", "fails"]
+    assert comparison.occlusion_verdicts(_paired(extrapolation=((0.5, 0.4, 0.6), (0.8, 0.7, 0.9), (0.7, 0.6, 0.8)))
+                                         ).set_index("rule").verdict["occlusion_extrapolation"] == "holds"
+    with pytest.raises(ValueError, match="no bridge rows"):
+        comparison.occlusion_verdicts(_paired().query("model != 'bridge'"))
     assert comparison.crossover(_table()).to_dict() == {"a": 1.0, "b": 1.0}
     assert np.isnan(comparison.crossover(_table(bridge=(0.9, 0.5, 1.2)))["a"])
     wins = comparison.interpolation_wins(_table())
     assert list(zip(wins.dataset, wins.gap_s, wins.interpolation)) == [("a", 0.2, "linear"), ("b", 0.2, "linear")]
-    # Compared with the better interpolation: a bridge below the spline but above the line fails.
-    assert comparison.occlusion_verdicts(_table(linear=(0.5, 0.4, 0.3))).verdict.iloc[0] == "fails"
+
+
+def test_paired_ratio_and_pairs():
+    from vlmm.study import uncertainty
+    rng = np.random.default_rng(3)
+    b = rng.uniform(1, 2, 40)
+    r = uncertainty.paired_ratio(0.5 * b + rng.normal(0, 0.01, 40), b, rng=1)
+    assert abs(r["ratio"] - 0.5) < 0.01 and r["low"] < r["ratio"] < r["high"] and r["high"] < 0.52 and r["n"] == 40
+    assert uncertainty.paired_ratio(b, b, rng=0)["low"] == 1.0          # the same errors: the ratio is exactly 1
+    with pytest.raises(ValueError, match="same cases"):
+        uncertainty.paired_ratio(b, b[:3])
+    errors = {(m, 1.0): b * f for m, f in (("bridge", 0.5), ("extrapolation", 0.8), ("lookup", 1.0), ("hold", 2.0))}
+    table = uncertainty.occlusion_pairs(errors, "case", n_boot=100)
+    assert list(zip(table.model, table.baseline)) == [("bridge", "lookup"), ("extrapolation", "hold")]
+    np.testing.assert_allclose(table.ratio, [0.5, 0.4])
 
 
 def test_bad_input(eight):
@@ -156,5 +199,68 @@ def test_bad_input(eight):
         experiments.marker_ground_truth("validation")
     with pytest.raises(ValueError, match="lacks columns"):
         comparison.occlusion_verdicts(pd.DataFrame(dict(dataset=["a"])))
-    with pytest.raises(ValueError, match="needs the methods"):
-        comparison.occlusion_verdicts(_table().query("method != 'linear'"))
+
+
+def eight_train(model):
+    """The training part of the figure of eight the ``eight`` fixture's model learned from."""
+    return toy.figure_eight()[:3000]
+
+
+def test_hermite_hold_and_velocity_fills():
+    t = np.arange(40.0)[:, None]
+    C = np.hstack([2.0 + 0.1 * t, (t - 20) ** 2 / 100])
+    starts = np.array([10, 25])
+    # A straight line is exactly what Hermite and constant velocity continue; a parabola nearly so for Hermite.
+    np.testing.assert_allclose(occlusion.hermite_fill(C, starts, 5, [0], span=4)[:, :, 0],
+                               C[starts[:, None] + np.arange(5), 0])
+    np.testing.assert_allclose(occlusion.velocity_fill(C, starts, 5, [0], span=4)[:, :, 0],
+                               C[starts[:, None] + np.arange(5), 0])
+    assert np.abs(occlusion.hermite_fill(C, starts, 5, [1], span=2)[:, :, 0]
+                  - C[starts[:, None] + np.arange(5), 1]).max() < 0.02
+    np.testing.assert_array_equal(occlusion.hold_fill(C, starts, 3)[1], np.tile(C[24], (3, 1)))
+    with pytest.raises(ValueError, match="span must be >= 2"):
+        occlusion.hermite_fill(C, starts, 5, span=1)
+
+
+def test_lookup_finds_the_training_stretch_and_joins_the_data():
+    rng = np.random.default_rng(0)
+    train = np.cumsum(rng.normal(size=(300, 3)), axis=0)
+    C = train[100:160].copy()                   # the test sequence is a stretch of training: the lookup is exact
+    filled = occlusion.lookup_fill([train], C, [20], 10, columns=[1, 2], k=1, context=4)
+    np.testing.assert_allclose(filled[0], C[20:30, 1:], atol=1e-9)
+    # k > 1 averages; the residual blend makes the fill meet the frames either side.
+    shifted = C + 5.0
+    f = occlusion.lookup_fill([train], shifted, [20], 10, k=3, context=4)
+    assert f.shape == (1, 10, 3) and np.abs(f[0, 0] - shifted[19]).max() < np.abs(f[0, 5] - shifted[19]).max() + 5
+    with pytest.raises(ValueError, match="k=999"):
+        occlusion.lookup_fill([train], C, [20], 10, k=999, context=4)
+    with pytest.raises(ValueError, match="frames a gap"):
+        occlusion.lookup_fill([train[:10]], C, [20], 10, k=1, context=4)
+
+
+def test_ridge_regresses_hidden_on_visible_columns():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(500, 2))
+    train = np.hstack([X, X @ [[2.0], [-1.0]]])           # column 2 = 2 x0 - x1
+    C = np.hstack([X[:50], X[:50] @ [[2.0], [-1.0]]])
+    np.testing.assert_allclose(occlusion.ridge_fill([train], C, [10], 5, [2])[0, :, 0], C[10:15, 2], atol=1e-3)
+    with pytest.raises(ValueError, match="needs visible columns"):
+        occlusion.ridge_fill([train], C, [10], 5, [0, 1, 2])
+
+
+def test_gaps_without_overlap_keep_their_frames_either_side_apart():
+    for seed in range(20):
+        s = occlusion.gap_starts(500, 30, 100, np.random.default_rng(seed), before=5, after=7, overlap=False)
+        assert s.size == 500 // 42 and s.min() >= 5 and s.max() + 37 <= 500 and (np.diff(s) >= 42).all()
+
+
+#: sha256 of the occlusion rules' text and settings, pinned on 2026-12-17 before the amended rules (the best
+#: fill with the same information, gaps that do not overlap, paired intervals) were first run (notebook 11).
+RULES_DIGEST = "b8bdd2e9416bc0a6"
+
+
+def test_the_occlusion_rules_are_pinned():
+    import hashlib
+    text = repr((comparison.OCCLUSION_RULES, comparison.LONG_S, comparison.SHORT_S, occlusion.SAME_INFORMATION,
+                 occlusion.CAUSAL, occlusion.LOOKUP_K, occlusion.MATCH_S, occlusion.GAPS_S))
+    assert hashlib.sha256(text.encode()).hexdigest()[:16] == RULES_DIGEST

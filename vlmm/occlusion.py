@@ -39,7 +39,15 @@ from .prediction import predicted_frames
 GAPS_S = (0.2, 0.5, 1.0, 2.0, 4.0)
 METHODS = ("spline", "linear", "extrapolation", "bridge")
 INTERPOLATIONS = ("spline", "linear")
+#: Fills that use what the bridge uses (the frames before the gap, ``MATCH_S`` after it, the visible
+#: columns inside it, the training data), and causal fills that use only what the extrapolation uses (the
+#: frames before the gap, the training data): the baselines a practitioner would try first.
+SAME_INFORMATION = ("spline", "linear", "hermite", "lookup", "ridge")
+CAUSAL = ("hold", "velocity", "first_order")
+ALL_METHODS = (*SAME_INFORMATION, *CAUSAL, "extrapolation", "bridge")
 MATCH_S = 0.2
+#: Training stretches averaged by :func:`lookup_fill` (fixed before it was first run, not tuned).
+LOOKUP_K = 5
 
 
 def gap_frames(seconds, fps):
@@ -48,7 +56,7 @@ def gap_frames(seconds, fps):
     return max(round(seconds * fps), 1)
 
 
-def gap_starts(n_frames, gap, n_gaps, rng, before=1, after=1):
+def gap_starts(n_frames, gap, n_gaps, rng, before=1, after=1, overlap=True):
     """Random first frames of gaps, each with ``before`` observed frames before and ``after`` after.
 
     Parameters
@@ -57,11 +65,22 @@ def gap_starts(n_frames, gap, n_gaps, rng, before=1, after=1):
     rng : numpy.random.Generator or int
     before, after : int
         Observed frames needed before and after each gap.
+    overlap : bool
+        True: every start drawn uniformly and independently (gaps may overlap, so their errors are not
+        independent). False: the gaps, each with its ``before`` and ``after`` frames, do not overlap one
+        another; at most as many as fit (``n_frames // (before + gap + after)``), placed by a seeded draw
+        (the free frames shared out at random between and around them).
 
     Returns
     -------
-    ndarray of int, shape (n_gaps,)
-        Starts a with ``before <= a`` and ``a + gap + after <= n_frames``, uniformly drawn (independently).
+    ndarray of int, shape (n_gaps,), or fewer without overlap
+        Starts a with ``before <= a`` and ``a + gap + after <= n_frames``; sorted without overlap.
+
+    Examples
+    --------
+    >>> s = gap_starts(100, 10, 50, np.random.default_rng(0), before=2, after=3, overlap=False)
+    >>> len(s), bool(np.all(np.diff(s) >= 15))
+    (6, True)
     """
     n_frames, gap = check_int(n_frames, "n_frames", minimum=1), check_int(gap, "gap", minimum=1)
     n_gaps = check_int(n_gaps, "n_gaps", minimum=0)
@@ -71,7 +90,13 @@ def gap_starts(n_frames, gap, n_gaps, rng, before=1, after=1):
     if last < before:
         raise ValueError(f"a gap of {gap} frames with {before} frames before and {after} after does not fit "
                          f"in {n_frames} frames")
-    return rng.integers(before, last + 1, size=n_gaps)
+    if overlap:
+        return rng.integers(before, last + 1, size=n_gaps)
+    block = before + gap + after
+    n = min(n_gaps, n_frames // block)
+    room = n_frames - n * block
+    offsets = np.sort(rng.integers(0, room + 1, size=n))
+    return offsets + np.arange(n) * block + before
 
 
 def _check(C, starts, gap, columns, before=1, after=1):
@@ -134,6 +159,154 @@ def linear_fill(C, starts, gap, columns=None):
     u = np.arange(1, gap + 1)[None, :, None] / (gap + 1)
     left, right = C[starts - 1][:, None, columns], C[starts + gap][:, None, columns]
     return left + u * (right - left)
+
+
+def _slopes(X, at, span):
+    """Least-squares slope per frame of each column over ``span`` frames starting at ``at`` (n_gaps, d)."""
+    t = np.arange(span) - (span - 1) / 2
+    frames = X[at[:, None] + np.arange(span)[None, :]]                      # (n_gaps, span, d)
+    return np.einsum("j,gjd->gd", t, frames) / np.sum(t * t) if span > 1 else np.zeros((at.size, X.shape[1]))
+
+
+def hermite_fill(C, starts, gap, columns=None, span=5):
+    """Cubic Hermite fills: the frames either side of each gap, with end velocities from the frames next to it.
+
+    The velocity at each end is the least-squares slope over the ``span``
+    frames next to the gap on that side (the frames the bridge also sees).
+
+    Parameters and result as for :func:`spline_fill`; ``span`` (>= 2) observed
+    frames are needed on each side.
+
+    Examples
+    --------
+    >>> t = np.arange(20.0)[:, None]
+    >>> hermite_fill(t * [1.0, 2.0], [8], 3, span=4).tolist()[0]      # a straight line is filled exactly
+    [[8.0, 16.0], [9.0, 18.0], [10.0, 20.0]]
+    """
+    span = check_int(span, "span", minimum=2)
+    C, starts, gap, columns = _check(C, starts, gap, columns, before=span, after=span)
+    X = C[:, columns]
+    v0, v1 = _slopes(X, starts - span, span), _slopes(X, starts + gap, span)
+    x0, x1 = X[starts - 1], X[starts + gap]
+    s = np.arange(1, gap + 1)[None, :, None] / (gap + 1)                    # position in the gap, 0 < s < 1
+    L = gap + 1                                                            # frames from end to end
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * x0[:, None] + h10 * L * v0[:, None] + h01 * x1[:, None] + h11 * L * v1[:, None]
+
+
+def hold_fill(C, starts, gap, columns=None):
+    """The last frame before each gap, held (a causal fill: nothing after the gap is used)."""
+    C, starts, gap, columns = _check(C, starts, gap, columns, after=0)
+    return np.repeat(C[starts - 1][:, None, columns], gap, axis=1)
+
+
+def velocity_fill(C, starts, gap, columns=None, span=5):
+    """Constant velocity from the last frame before each gap: the slope over the ``span`` frames up to it (causal)."""
+    span = check_int(span, "span", minimum=2)
+    C, starts, gap, columns = _check(C, starts, gap, columns, before=span, after=0)
+    X = C[:, columns]
+    v0 = _slopes(X, starts - span, span)
+    return X[starts - 1][:, None] + np.arange(1, gap + 1)[None, :, None] * v0[:, None]
+
+
+def _blend(fill, left, right):
+    """Add the residuals at the frames before and after the gap, weighted 1 - w and w (w = 3u² - 2u³)."""
+    gap = fill.shape[1]
+    u = np.arange(1, gap + 1) / (gap + 1)
+    w = (u * u * (3 - 2 * u))[None, :, None]
+    return fill + (1 - w) * left[:, None] + w * right[:, None]
+
+
+def lookup_fill(train, C, starts, gap, columns=None, k=LOOKUP_K, context=5):
+    """The mean of the ``k`` training stretches that best match what is observed around each gap, joined to it.
+
+    Every stretch of ``context + gap + context`` consecutive frames of a
+    training sequence is a candidate. Its score is the squared distance to
+    the observed frames: the ``context`` frames before and after the gap (all
+    columns) and, inside the gap, the visible columns (when only some are
+    hidden): what the bridge sees. The hidden columns of the ``k`` best
+    (ties: the earliest) are averaged, and the residuals at the frame before
+    and the frame after the gap are blended in, so the fill meets the data at
+    both ends.
+
+    Parameters
+    ----------
+    train : ndarray of shape (n_frames, d), or list of them
+        Training sequences (configuration vectors, the same d as C).
+    C, starts, gap, columns
+        As for :func:`spline_fill`; ``context`` observed frames are needed on each side.
+    k : int
+        Stretches averaged.
+    context : int
+
+    Returns
+    -------
+    ndarray, shape (n_gaps, gap, n_columns)
+    """
+    k, context = check_int(k, "k", minimum=1), check_int(context, "context", minimum=1)
+    C, starts, gap, columns = _check(C, starts, gap, columns, before=context, after=context)
+    train = [train] if isinstance(train, np.ndarray) else list(train)
+    train = [check_array(T, f"train[{i}]", ndim=2, shape=(None, C.shape[1])) for i, T in enumerate(train)]
+    L = 2 * context + gap
+    visible = np.setdiff1d(np.arange(C.shape[1]), columns)
+    offsets = [(j, None) for j in range(context)] + [(context + gap + j, None) for j in range(context)]
+    if visible.size:
+        offsets += [(context + j, visible) for j in range(gap)]
+    observed = C[(starts - context)[:, None] + np.arange(L)[None, :]]       # (n_gaps, L, d)
+    scores, owners = [], []
+    for i, T in enumerate(train):
+        n_w = T.shape[0] - L + 1
+        if n_w < 1:
+            continue
+        s = np.zeros((n_w, starts.size))
+        for j, cols in offsets:
+            A = T[j:j + n_w] if cols is None else T[j:j + n_w][:, cols]
+            B = observed[:, j] if cols is None else observed[:, j][:, cols]
+            s += np.einsum("wd,wd->w", A, A)[:, None] + np.einsum("gd,gd->g", B, B)[None, :] - 2 * A @ B.T
+        scores.append(s)
+        owners += [(i, w) for w in range(n_w)]
+    if not scores:
+        raise ValueError(f"no training sequence has the {L} frames a gap of {gap} with {context} either side needs")
+    scores = np.vstack(scores)
+    if k > scores.shape[0]:
+        raise ValueError(f"k={k} but the training data hold only {scores.shape[0]} stretches")
+    best = np.argsort(scores, axis=0, kind="stable")[:k]                    # (k, n_gaps)
+    stretches = np.stack([[train[owners[b][0]][owners[b][1]:owners[b][1] + L][:, columns] for b in best[:, g]]
+                          for g in range(starts.size)]).mean(axis=1)         # (n_gaps, L, n_columns)
+    fill = stretches[:, context:context + gap]
+    left = C[starts - 1][:, columns] - stretches[:, context - 1]
+    right = C[starts + gap][:, columns] - stretches[:, context + gap]
+    return _blend(fill, left, right)
+
+
+def ridge_fill(train, C, starts, gap, columns, alphas=(1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)):
+    """Each hidden frame from the visible columns of the same frame: a ridge regression fitted on training frames.
+
+    The regularisation is chosen among ``alphas`` on the training frames
+    (scikit-learn's ``RidgeCV``, efficient leave-one-out). Needs visible
+    columns: with every column hidden there is nothing to regress on.
+
+    Parameters
+    ----------
+    train : ndarray of shape (n_frames, d), or list of them
+    C, starts, gap, columns
+        As for :func:`spline_fill` (``columns`` required, not all of C's).
+    alphas : sequence of float
+
+    Returns
+    -------
+    ndarray, shape (n_gaps, gap, n_columns)
+    """
+    C, starts, gap, columns = _check(C, starts, gap, columns, before=0, after=0)
+    visible = np.setdiff1d(np.arange(C.shape[1]), columns)
+    if visible.size == 0:
+        raise ValueError("ridge_fill needs visible columns: every column of C is hidden")
+    train = [train] if isinstance(train, np.ndarray) else list(train)
+    T = np.vstack([check_array(X, f"train[{i}]", ndim=2, shape=(None, C.shape[1])) for i, X in enumerate(train)])
+    from sklearn.linear_model import RidgeCV
+    model = RidgeCV(alphas=[check_float(a, "alphas[i]", minimum=0.0) for a in alphas]).fit(T[:, visible], T[:, columns])
+    frames = starts[:, None] + np.arange(gap)[None, :]
+    return model.predict(C[frames.ravel()][:, visible]).reshape(starts.size, gap, columns.size)
 
 
 def _before(model, n_frames):
@@ -218,7 +391,7 @@ def fill_errors(filled, C, starts, gap, columns=None):
 
 
 def occlusion_errors(model, sequences, fps, gaps_s=GAPS_S, n_gaps=20, rng=None, columns=None, n_samples=50,
-                     match_s=MATCH_S):
+                     match_s=MATCH_S, train=None, first_order=None, overlap=True, k=LOOKUP_K):
     """Every fill at every gap length over test sequences: the rows of ``figures/fig13_occlusion.csv``.
 
     Parameters
@@ -231,7 +404,7 @@ def occlusion_errors(model, sequences, fps, gaps_s=GAPS_S, n_gaps=20, rng=None, 
     gaps_s : sequence of float
         Gap lengths in seconds.
     n_gaps : int
-        Gaps per sequence and gap length.
+        Gaps per sequence and gap length (at most, without ``overlap``).
     rng : numpy.random.Generator, int or None
         Draws the gap places and the bridge's samples.
     columns : array_like of int, optional
@@ -239,14 +412,26 @@ def occlusion_errors(model, sequences, fps, gaps_s=GAPS_S, n_gaps=20, rng=None, 
     n_samples : int
         The bridge's sampled continuations per gap.
     match_s : float
-        Seconds after the gap the bridge matches.
+        Seconds after the gap the bridge matches (also the span of the Hermite and constant-velocity
+        slopes and the lookup's context).
+    train : list of ndarray, optional
+        The training sequences: with them, the training lookup (:func:`lookup_fill`) and, where some
+        columns stay visible, the ridge regression (:func:`ridge_fill`) are scored too.
+    first_order : PrototypeVLMM, optional
+        A first-order model: its maximum-likelihood extrapolation is scored as ``"first_order"``.
+    overlap : bool
+        Whether gaps may overlap (:func:`gap_starts`).
+    k : int
+        Training stretches the lookup averages.
 
     Returns
     -------
     table : pandas.DataFrame
         ``method, gap_s, mean, mad, n``: mean error over gaps, its mean absolute deviation, gaps.
+        Methods: :data:`METHODS`, then ``hermite, hold, velocity`` and, with their inputs, ``lookup, ridge,
+        first_order``.
     errors : dict of (method, gap_s) to ndarray
-        Every gap's error.
+        Every gap's error, in the same gap order for every method (paired).
     """
     import pandas as pd
     rng = check_rng(rng)
@@ -256,20 +441,34 @@ def occlusion_errors(model, sequences, fps, gaps_s=GAPS_S, n_gaps=20, rng=None, 
     errors = {}
     for seconds in gaps_s:
         g = gap_frames(seconds, fps)
-        per = {m: [] for m in METHODS}
+        per = {}
         for C in sequences:
             C = check_array(C, "sequences[i]", ndim=2)
-            starts = gap_starts(len(C), g, n_gaps, rng, before=_before(model, len(C)), after=match)
+            starts = gap_starts(len(C), g, n_gaps, rng, before=max(_before(model, len(C)), match), after=match,
+                                overlap=overlap)
             fills = {"spline": spline_fill(C, starts, g, columns), "linear": linear_fill(C, starts, g, columns),
                      "extrapolation": extrapolation_fill(model, C, starts, g, columns),
-                     "bridge": bridge_fill(model, C, starts, g, columns, n_samples, rng, match)}
-            for m in METHODS:
-                per[m].append(fill_errors(fills[m], C, starts, g, columns))
-        for m in METHODS:
+                     "bridge": bridge_fill(model, C, starts, g, columns, n_samples, rng, match),
+                     "hermite": hermite_fill(C, starts, g, columns, span=max(match, 2)),
+                     "hold": hold_fill(C, starts, g, columns),
+                     "velocity": velocity_fill(C, starts, g, columns, span=max(match, 2))}
+            if train is not None:
+                fills["lookup"] = lookup_fill(train, C, starts, g, columns, k=k, context=match)
+                if columns is not None and len(np.asarray(columns)) < C.shape[1]:
+                    fills["ridge"] = ridge_fill(train, C, starts, g, columns)
+            if first_order is not None:
+                fills["first_order"] = extrapolation_fill(first_order, C, starts, g, columns)
+            for m, f in fills.items():
+                per.setdefault(m, []).append(fill_errors(f, C, starts, g, columns))
+        for m in [m for m in ALL_METHODS if m in per]:
             errors[(m, float(seconds))] = np.concatenate(per[m])
     rows = []
     for (m, seconds), e in errors.items():
         e = e[np.isfinite(e)]
         rows.append(dict(method=m, gap_s=seconds, mean=float(e.mean()), mad=float(np.abs(e - e.mean()).mean()),
                          n=int(e.size)))
-    return pd.DataFrame(rows), errors
+    table = pd.DataFrame(rows)
+    order = {m: i for i, m in enumerate([*METHODS, *[m for m in ALL_METHODS if m not in METHODS]])}
+    table = table.sort_values(["gap_s", "method"], key=lambda s: s.map(order) if s.name == "method" else s,
+                              kind="stable").reset_index(drop=True)
+    return table, errors

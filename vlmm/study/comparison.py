@@ -279,7 +279,7 @@ def _measured_claims(rows, folder):
     """The paper's closing claims it never measured: recognition and help for tracking (notebooks 10, 11)."""
     for prefix, verdicts, name in (("recognition", recognition_verdicts, "fig12_recognition.csv"),
                                    ("recognition", recognition_baseline_verdicts, "fig12_recognition.csv"),
-                                   ("tracking help", occlusion_verdicts, "fig13_occlusion.csv")):
+                                   ("tracking help", occlusion_verdicts, "fig13_occlusion_paired.csv")):
         for r in verdicts(_read(folder, name)).itertuples():
             _row(rows, f"{prefix}: {r.rule.split('_', 1)[1].replace('_', ' ')}", "both",
                  "claimed, not measured", r.values, r.verdict, f"beyond the paper; rule: {r.text}")
@@ -511,62 +511,70 @@ def recognition_verdicts(table):
 # ------------------------------------------------------------- tracking help (notebook 11)
 LONG_S = 1.0
 SHORT_S = 0.5
-#: The rules for the paper-versus-replication table's "beyond the paper" rows,
-#: each the paper's claim (the model helps tracking) at some gaps, so that
-#: "holds" always means the model helps. "The better interpolation" is, at
-#: each gap length and case, whichever of the cubic spline and the straight
-#: line has the lower mean error. (The short-gap rule once stated the
-#: opposite, that the model does not help there, so its "fails" meant the
-#: model helped; it now states the paper's claim like the others.)
+#: The rules for the paper-versus-replication table's "beyond the paper" rows, each the paper's claim (the
+#: model helps tracking) at some gaps, so that "holds" always means the model helps. Amended before the run
+#: they judge (issue 19): the first rules compared the model fills with interpolations that use less than the
+#: bridge does (only the hidden columns' own frames), on gaps that overlapped, by their means alone. Now each
+#: model fill faces the best fill that uses the same information, on gaps that do not overlap, judged by a
+#: paired interval over the gaps: the bridge against the cubic spline, the straight line, the Hermite fill,
+#: the training lookup and, where some columns stay visible, the ridge regression (vlmm.occlusion.
+#: SAME_INFORMATION); the extrapolation, which sees only the frames before the gap, against the causal fills
+#: (last value, constant velocity, the first-order model's extrapolation: vlmm.occlusion.CAUSAL). "The best"
+#: is, at each case and gap length, the baseline with the lowest mean error there: chosen on the test gaps,
+#: which can only make the rules harder for the model.
 OCCLUSION_RULES = {
-    "occlusion_bridge": f"the bridge's mean error is below the better interpolation's (cubic spline or "
-                        f"straight line) at every gap of {LONG_S:g} s and longer, in every case",
-    "occlusion_extrapolation": "the maximum-likelihood extrapolation's mean error (from before the gap "
-                               "only) is below the better interpolation's at every gap of "
-                               f"{LONG_S:g} s and longer, in every case",
-    "occlusion_short_gaps": f"the paper's claim at short gaps too: at every gap of {SHORT_S:g} s and shorter, "
-                            "in every case, the better model fill (bridge or extrapolation) has a mean error "
-                            "below the better interpolation's",
+    "occlusion_bridge": f"at every gap of {LONG_S:g} s and longer, in every case, the bridge's mean error is "
+                        "below the best fill's with the same information (spline, straight line, Hermite, "
+                        "training lookup, and ridge where some columns stay visible), the paired 95% interval "
+                        "over gaps of the ratio of their means entirely below 1; fails if at some such gap the "
+                        "interval lies entirely above 1; inconclusive otherwise",
+    "occlusion_extrapolation": f"at every gap of {LONG_S:g} s and longer, in every case, the maximum-likelihood "
+                               "extrapolation's mean error (from before the gap only) is below the best causal "
+                               "fill's (last value, constant velocity, the first-order model's extrapolation), "
+                               "judged as the bridge rule",
+    "occlusion_short_gaps": f"the paper's claim at short gaps too: at every gap of {SHORT_S:g} s and shorter, in "
+                            "every case, the bridge against the best fill with the same information, judged as "
+                            "the bridge rule",
 }
 
 
-def occlusion_verdicts(table):
-    """The occlusion rules (:data:`OCCLUSION_RULES`) called on ``figures/fig13_occlusion.csv``.
+def _paired_status(low, high):
+    return "better" if high < 1 else "worse" if low > 1 else "unclear"
+
+
+def occlusion_verdicts(paired):
+    """The occlusion rules (:data:`OCCLUSION_RULES`) called on ``figures/fig13_occlusion_paired.csv``.
 
     Parameters
     ----------
-    table : pandas.DataFrame
-        Columns ``dataset, method, gap_s, mean, mad, n``, methods :data:`vlmm.occlusion.METHODS`.
+    paired : pandas.DataFrame
+        :func:`vlmm.study.uncertainty.occlusion_pairs` rows: ``dataset, gap_s, model, baseline, ratio, low,
+        high, n, model_mean, baseline_mean``.
 
     Returns
     -------
     pandas.DataFrame
-        ``rule, text, values, verdict`` ("holds": the model helps, as the rule
-        states; or "fails"); ``values`` gives, per case and gap, the ratio of
-        mean errors (model fill / better interpolation, below 1: the model
-        helps) the verdict rests on.
+        ``rule, text, values, verdict`` ("holds": the model helps, as the rule states; "fails"; or
+        "inconclusive"); ``values`` gives, per case and gap, the best baseline and the ratio of mean errors
+        (model fill / that baseline, below 1: the model helps) with its interval.
     """
-    import pandas as pd
-    missing = {"dataset", "method", "gap_s", "mean", "mad", "n"} - set(table.columns)
+    missing = {"dataset", "gap_s", "model", "baseline", "ratio", "low", "high", "n", "baseline_mean"} - set(paired.columns)
     if missing:
-        raise ValueError(f"table lacks columns {sorted(missing)}")
-    wide = table.pivot(index=["dataset", "gap_s"], columns="method", values="mean")
-    if set(occlusion.METHODS) - set(wide.columns):
-        raise ValueError(f"table needs the methods {occlusion.METHODS}")
-    ratio = wide[["extrapolation", "bridge"]].div(wide[list(occlusion.INTERPOLATIONS)].min(axis=1), axis=0)
-    gap = ratio.index.get_level_values("gap_s").to_numpy()
-    long, short = gap >= LONG_S, gap <= SHORT_S
-
-    def quote(sel, methods):
-        return "; ".join(f"{d} {g:g} s: " + ", ".join(f"{m} {ratio.loc[(d, g), m]:.2f}" for m in methods)
-                         for d, g in ratio.index[sel])
-
-    rows = [("occlusion_bridge", bool((ratio.bridge[long] < 1).all()), quote(long, ["bridge"])),
-            ("occlusion_extrapolation", bool((ratio.extrapolation[long] < 1).all()), quote(long, ["extrapolation"])),
-            ("occlusion_short_gaps", bool((ratio[short].min(axis=1) < 1).all()),
-             quote(short, ["extrapolation", "bridge"]))]
-    return pd.DataFrame([dict(rule=r, text=OCCLUSION_RULES[r], values=v, verdict="holds" if ok else "fails")
-                         for r, ok, v in rows])
+        raise ValueError(f"paired lacks columns {sorted(missing)}")
+    rows = []
+    for rule, model, select in (("occlusion_bridge", "bridge", lambda g: g >= LONG_S),
+                                ("occlusion_extrapolation", "extrapolation", lambda g: g >= LONG_S),
+                                ("occlusion_short_gaps", "bridge", lambda g: g <= SHORT_S)):
+        part = paired[(paired.model == model) & paired.gap_s.map(select)]
+        if part.empty:
+            raise ValueError(f"paired has no {model} rows for the gaps of {rule}")
+        best = part.loc[part.groupby(["dataset", "gap_s"], sort=False).baseline_mean.idxmin()]
+        status = [_paired_status(r.low, r.high) for r in best.itertuples()]
+        verdict = "holds" if all(s == "better" for s in status) else "fails" if "worse" in status else "inconclusive"
+        values = "; ".join(f"{r.dataset} {r.gap_s:g} s: against {r.baseline} {r.ratio:.2f} [{r.low:.2f}, {r.high:.2f}]"
+                           for r in best.itertuples())
+        rows.append(dict(rule=rule, text=OCCLUSION_RULES[rule], values=values, verdict=verdict))
+    return pd.DataFrame(rows)
 
 
 def interpolation_wins(table):

@@ -336,3 +336,81 @@ def strike_comparison(predictions, truth, frames, model, baseline, fps, dataset=
                 value=paired["difference"], low=paired["low"], high=paired["high"], mc_low=np.nan,
                 mc_high=np.nan, n_runs=np.nan, closer=paired["closer"], farther=paired["farther"],
                 n_events=paired["n_events"], identical=False, same_share=np.nan)
+
+
+def paired_ratio(a, b, n_boot=2000, rng=None, level=LEVEL):
+    """The ratio of mean errors of two methods on the same cases, with a paired percentile bootstrap interval.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (n,)
+        Each case's error under the two methods (the same cases, in the same order); a case where either is
+        not finite is left out of both.
+    n_boot : int
+    rng : numpy.random.Generator, int or None
+    level : float
+
+    Returns
+    -------
+    dict
+        ``ratio`` (mean a / mean b), ``low, high`` (the interval: cases resampled with replacement, the same
+        draw for both methods), ``n`` (cases).
+
+    Examples
+    --------
+    >>> r = paired_ratio([1.0, 2.0, 3.0, 2.0], [2.0, 4.0, 6.0, 4.0], rng=0)
+    >>> r["ratio"], r["low"], r["high"], r["n"]
+    (0.5, 0.5, 0.5, 4)
+    """
+    a, b = np.asarray(a, float).ravel(), np.asarray(b, float).ravel()
+    if a.shape != b.shape:
+        raise ValueError(f"a and b must hold the same cases: shapes {a.shape} and {b.shape}")
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok], b[ok]
+    if a.size < 2:
+        raise ValueError(f"a paired interval needs at least 2 cases with finite errors, got {a.size}")
+    n_boot = check_int(n_boot, "n_boot", minimum=1)
+    level = check_float(level, "level", minimum=0.0)
+    rng = check_rng(rng)
+    idx = rng.integers(0, a.size, size=(n_boot, a.size))
+    ratios = a[idx].mean(axis=1) / b[idx].mean(axis=1)
+    low, high = np.quantile(ratios, [(1 - level) / 2, (1 + level) / 2])
+    return dict(ratio=float(a.mean() / b.mean()), low=float(low), high=float(high), n=int(a.size))
+
+
+def occlusion_pairs(errors, case, n_boot=2000, seed=0, level=LEVEL):
+    """The paired comparisons of ``figures/fig13_occlusion_paired.csv`` for one case.
+
+    The bridge against every fill with the same information
+    (:data:`vlmm.occlusion.SAME_INFORMATION`) and the maximum-likelihood
+    extrapolation against every causal fill (:data:`vlmm.occlusion.CAUSAL`),
+    at every gap length, each with :func:`paired_ratio` over the gaps.
+
+    Parameters
+    ----------
+    errors : dict of (method, gap_s) to ndarray
+        Every gap's error (:func:`vlmm.occlusion.occlusion_errors`), the same gaps for every method.
+    case : str
+    n_boot, seed, level
+        For :func:`paired_ratio` (one Generator from ``seed`` for the whole case).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``dataset, gap_s, model, baseline, ratio, low, high, n, model_mean, baseline_mean``.
+    """
+    import pandas as pd
+
+    from .. import occlusion
+    rng = np.random.default_rng(seed)
+    rows = []
+    for gap_s in sorted({g for _, g in errors}):
+        for model, baselines in (("bridge", occlusion.SAME_INFORMATION), ("extrapolation", occlusion.CAUSAL)):
+            for baseline in baselines:
+                if (baseline, gap_s) not in errors:
+                    continue
+                a, b = errors[(model, gap_s)], errors[(baseline, gap_s)]
+                r = paired_ratio(a, b, n_boot=n_boot, rng=rng, level=level)
+                rows.append(dict(dataset=case, gap_s=gap_s, model=model, baseline=baseline, **r,
+                                 model_mean=float(np.nanmean(a)), baseline_mean=float(np.nanmean(b))))
+    return pd.DataFrame(rows)
