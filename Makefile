@@ -143,7 +143,7 @@ $(eval $(call notebook_rule,notebooks/09-real-motion.ipynb,$(FIG09),$(REAL)))
 FIG10 := figures/fig12_recognition.png figures/fig12_recognition.csv
 $(eval $(call notebook_rule,notebooks/10-recognition.ipynb,$(FIG10),))
 
-FIG11 := figures/fig13_occlusion.png figures/fig13_occlusion.csv
+FIG11 := figures/fig13_occlusion.png figures/fig13_occlusion.csv figures/fig13_occlusion_paired.csv
 $(eval $(call notebook_rule,notebooks/11-tracking-help.ipynb,$(FIG11),))
 
 # The table reads the CSVs the notebooks and the replicate study write.

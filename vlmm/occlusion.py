@@ -34,6 +34,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from ._checks import check_array, check_float, check_index_array, check_int, check_rng
+from ._ties import TIE
 from .prediction import predicted_frames
 
 GAPS_S = (0.2, 0.5, 1.0, 2.0, 4.0)
@@ -270,13 +271,32 @@ def lookup_fill(train, C, starts, gap, columns=None, k=LOOKUP_K, context=5):
     scores = np.vstack(scores)
     if k > scores.shape[0]:
         raise ValueError(f"k={k} but the training data hold only {scores.shape[0]} stretches")
-    best = np.argsort(scores, axis=0, kind="stable")[:k]                    # (k, n_gaps)
+    # The scores come from matrix products, whose last bits depend on the BLAS kernel: which stretches are
+    # the k best must not. Every candidate within a tolerance of the k-th best is scored again directly
+    # (elementwise, the same bits on every machine), and those direct scores decide (ties: the earliest).
+    order = np.argsort(scores, axis=0, kind="stable")
+    kth = scores[order[k - 1], np.arange(starts.size)]
+    tol = 4 * TIE * (1.0 + np.abs(kth) + np.einsum("gld,gld->g", observed, observed))
+    best = np.empty((k, starts.size), dtype=np.int64)
+    for g in range(starts.size):
+        close = np.flatnonzero(scores[:, g] <= kth[g] + tol[g])
+        direct = np.array([_direct_score(train[owners[c][0]], owners[c][1], observed[g], offsets) for c in close])
+        best[:, g] = close[np.argsort(direct, kind="stable")[:k]]
     stretches = np.stack([[train[owners[b][0]][owners[b][1]:owners[b][1] + L][:, columns] for b in best[:, g]]
                           for g in range(starts.size)]).mean(axis=1)         # (n_gaps, L, n_columns)
     fill = stretches[:, context:context + gap]
     left = C[starts - 1][:, columns] - stretches[:, context - 1]
     right = C[starts + gap][:, columns] - stretches[:, context + gap]
     return _blend(fill, left, right)
+
+
+def _direct_score(T, w, observed, offsets):
+    """The lookup score of the stretch of T from frame w, summed elementwise (no matrix product)."""
+    total = 0.0
+    for j, cols in offsets:
+        diff = T[w + j] - observed[j] if cols is None else T[w + j, cols] - observed[j, cols]
+        total += float(np.sum(diff * diff))
+    return total
 
 
 def ridge_fill(train, C, starts, gap, columns, alphas=(1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0)):

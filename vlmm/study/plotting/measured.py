@@ -37,11 +37,13 @@ def accuracy_bars(ax, table, modes, methods, title=None):
             k = methods.index(method)
             ax.bar(x, acc, width * 0.9, color=series(k)["color"], hatch=HATCHES[k % len(HATCHES)], edgecolor="white",
                    lw=0, label=None if method in labelled else method)
-            ax.text(x, acc + 0.01, f"{acc:.2f}", ha="center", va="bottom", fontsize=8)
+            ax.text(x, acc + 0.01, f"{acc:.2f}", ha="center", va="bottom", fontsize=7 if per_group > 3 else 8,
+                    rotation=90 if per_group > 3 else 0)
             labelled.add(method)
-    ax.set_xticks(range(len(modes)), [f"{m}\n(n = {int(table[table['mode'] == m]['n'].iloc[0])})"
-                                      for m in modes], fontsize=9)
-    ax.set_ylim(0, 1.1)
+    wrapped = [m.replace(", ", ",\n") for m in modes]
+    ax.set_xticks(range(len(modes)), [f"{w}\n(n = {int(table[table['mode'] == m]['n'].iloc[0])})"
+                                      for w, m in zip(wrapped, modes)], fontsize=9)
+    ax.set_ylim(0, 1.2 if per_group > 3 else 1.1)
     ax.set_yticks(np.linspace(0, 1, 6))
     ax.set_ylabel("accuracy")
     if title:
@@ -88,6 +90,8 @@ def gap_errors(ax, table, methods, title=None):
     gaps = np.sort(table["gap_s"].unique())
     for k, method in enumerate(methods):
         r = table[table["method"] == method].sort_values("gap_s", kind="stable")
+        if r.empty:      # a method not scored in this case keeps its style index, so colours match across panels
+            continue
         x = r["gap_s"].to_numpy() * (1 + 0.04 * (k - (len(methods) - 1) / 2))  # staggered so bars do not overlap
         ax.errorbar(x, r["mean"], yerr=r["mad"], ms=4, lw=1.2, capsize=2, elinewidth=0.8,
                     label=method, **series(k))
