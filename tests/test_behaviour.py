@@ -269,6 +269,68 @@ def test_compiled_errors_do_not_depend_on_the_compile_target(tmp_path):
     assert host.tobytes() == np.load(tmp_path / "generic.npy").tobytes()
 
 
+
+def _interpreted(monkeypatch):
+    """Every numba kernel of :mod:`vlmm.prediction` swapped for the Python function it compiles (``py_func``)."""
+    from numba.extending import is_jitted
+
+    from vlmm import prediction
+    kernels = {name: f for name, f in vars(prediction).items() if is_jitted(f)}
+    for name, f in kernels.items():
+        monkeypatch.setattr(prediction, name, f.py_func)
+    return kernels
+
+
+def test_compiled_kernels_compute_what_their_python_says(rng, monkeypatch):
+    """The kernels as compiled and as written give the same predictions, errors and joined rows.
+
+    d = 11 is not a multiple of the kernel's lanes; some chains run out of knots (padding: no time) or of
+    ground truth before the horizon.
+    """
+    from numba.extending import is_jitted
+
+    from vlmm import prediction
+    d, n, horizon = 11, 60, 25
+    C, Cdot = rng.random((n, d)), rng.normal(scale=0.05, size=(n, d))
+    Cp, Vp = rng.random((7, d)), rng.normal(scale=0.05, size=(7, d))
+    tokens = rng.integers(0, 7, size=(30, 6))
+    steps = rng.uniform(0.5, 6.0, size=(30, 6)) * (rng.random((30, 6)) > 0.2)   # some knots padding
+    cont = Continuations(rng.integers(0, n, 30), Cdot, tokens, np.hstack([np.zeros((30, 1)), np.cumsum(steps, 1)]))
+    a, b = rng.integers(0, 9, size=(12, 5)), rng.integers(0, 9, size=(12, 4))
+    a_length, b_length = rng.integers(0, 6, 12), rng.integers(0, 5, 12)
+    a_length[0] = b_length[0] = 0                                                # nothing at all: b[0, 0]
+
+    def run():
+        return (chain_errors(C, cont, Cp, Vp, horizon), predicted_frames(C, cont, Cp, Vp, horizon),
+                predicted_frames(C, cont, Cp, Vp, horizon, beyond_data=False),
+                *prediction.join_rows(a, a_length, b, b_length))
+
+    compiled = run()
+    kernels = _interpreted(monkeypatch)
+    assert len(kernels) == 2 and not any(is_jitted(f) for f in vars(prediction).values())
+    python = run()
+    assert np.isnan(compiled[0]).any() and np.isfinite(compiled[0]).any() and np.isnan(compiled[2]).any()
+    for c, p in zip(compiled[:3], python[:3]):
+        np.testing.assert_array_equal(np.isnan(c), np.isnan(p))
+        np.testing.assert_allclose(c, p, rtol=1e-5, atol=1e-6)      # float32 arithmetic, in another order of casts
+    joined, total = compiled[3:]
+    np.testing.assert_array_equal(joined, python[3])
+    np.testing.assert_array_equal(total, a_length + b_length)
+    for i in range(12):
+        row = a[i, :a_length[i]].tolist() + b[i, :b_length[i]].tolist()
+        assert joined[i].tolist() == row + [row[-1] if row else b[i, 0]] * (joined.shape[1] - len(row))
+
+
+def test_prediction_error_as_a_table():
+    from vlmm import PredictionError
+    err = PredictionError(T=np.arange(1, 4), mean=np.array([0.1, 0.2, 0.4]), mad=np.full(3, 0.01),
+                          count=np.full(3, 7))
+    frame = err.to_frame(dataset="toy", model="m")
+    assert frame.columns.tolist() == ["dataset", "model", "T", "mean", "mad", "count"]
+    assert frame.dataset.tolist() == ["toy"] * 3 and frame["mean"].tolist() == [0.1, 0.2, 0.4]
+    assert err.overall == pytest.approx(0.7 / 3)
+
+
 # ------------------------------------------------------------- equation 9
 def _single_prototype_model(point, lam=10.0):
     protos = Prototypes.from_vectors(np.hstack([point[None], np.zeros((1, point.size))]), lam=lam)
