@@ -355,3 +355,119 @@ def test_block_keys_and_recall_summary(toy_model):
     summary = evaluation.recall_summary(recall).iloc[0]
     assert (summary.model, summary.typical_keys, summary.mean_recall, summary.missed_somewhere,
             summary.intrusions) == ("m", 2, 0.75, 1, 1)
+
+
+# ------------------------------------------------- measuring against labels (vlmm.study.evaluation), on the toy
+def _labelled(parts):
+    """One labelled sequence from (label, repetition, C) parts."""
+    from types import SimpleNamespace
+    return SimpleNamespace(C=np.vstack([c for _, _, c in parts]),
+                           labels=np.concatenate([[lab] * len(c) for lab, _, c in parts]),
+                           rep=np.concatenate([[r] * len(c) for _, r, c in parts]))
+
+
+def test_nearest_labels_are_the_nearest_reference_frames():
+    from types import SimpleNamespace
+    refs = [SimpleNamespace(C=np.array([[0.0, 0.0], [1.0, 0.0]]), labels=np.array(["A", "B"])),
+            SimpleNamespace(C=np.array([[0.0, 1.0]]), labels=np.array(["S"]))]
+    got = evaluation.nearest_labels([[0.1, 0.0], [0.9, 0.1], [0.0, 0.8], [0.4, 0.4]], refs)
+    assert got.tolist() == ["A", "B", "S", "A"]
+
+
+def test_prototype_movements_on_the_toy(toy_model):
+    # Four repetitions after a rest at P0. Each rest prototype is nearest the 12 frames paused at its pose and the
+    # frame that arrives there (at half speed by the central difference; the next frame moves at full speed).
+    parts = [("rest", 0, np.tile(toy.POSES[0], (toy.DWELL, 1)))]
+    for r, v in enumerate("abab"):
+        parts += [(v, r, toy.movement(v)), ("12", r, toy.movement("12")), ("20", r, toy.movement("20"))]
+    seq = _labelled(parts)
+    got = evaluation.prototype_movements(toy_model, [seq])                     # the key prototypes by default
+    assert got.to_dict("list") == dict(prototype=[0, 1, 2], frames=[12 + 4 * 13, 4 * 13, 4 * 13],
+                                       movements=["20 52, rest 12", "a 26, b 26", "12 52"])
+    _, index = toy.prototypes()
+    on_path = evaluation.prototype_movements(toy_model, [seq], prototypes=index["12"][:1])
+    assert on_path.movements.item() == f"12 {on_path.frames.item()}" and on_path.frames.item() > 0
+
+
+def test_key_recall_tells_typical_keys_from_intrusions(toy_model):
+    # Movement X is P0 → P1 three times, and in its first repetition P1 → P2 as well: k2 is typical of X (found in
+    # 3 of 3 repetitions), k3 an intrusion (1 of 3). Y is P1 → P2 in the other two, Z is P2 → P0.
+    parts = [("rest", 0, np.tile(toy.POSES[0], (toy.DWELL, 1)))]
+    for r, v in enumerate("aba"):
+        parts += [("X", r, toy.movement(v)), ("X" if r == 0 else "Y", r, toy.movement("12")),
+                  ("Z", r, toy.movement("20"))]
+    got = evaluation.key_recall(toy_model, [_labelled(parts)])
+    assert got.to_dict("list") == dict(movement=["rest", "X", "X", "Z", "Y"], key=["k1", "k2", "k3", "k1", "k3"],
+                                       share=[1.0, 1.0, pytest.approx(1 / 3), 1.0, 1.0],
+                                       repetitions=[1, 3, 3, 3, 2], typical=[True, True, False, True, True])
+    summary = evaluation.recall_summary(got.assign(model="toy")).iloc[0]
+    assert (summary.typical_keys, summary.mean_recall, summary.missed_somewhere, summary.intrusions) == (4, 1.0, 0, 1)
+
+
+def test_context_evidence_stops_at_the_longest_context_the_data_hold():
+    got = evaluation.context_evidence([np.array([0, 1, 2])], max_context=5)
+    assert got["context"].tolist() == [1, 2] and got["events"].tolist() == [2, 1]
+
+
+def test_movement_blocks_join_templates_of_one_movement_and_keep_jumps_apart():
+    from types import SimpleNamespace
+    knots = SimpleNamespace(templates=np.array([[0, 1, 0], [0, 1, 0], [1, 2, 0], [2, 0, -1], [0, 1, 1]]))
+    labels = {(0, 1): ["A", "A2"], (1, 2): ["S"]}
+    assert movement_blocks(knots, labels, {"A": 2.0}) == [("A", 1.0), ("S", 1.0), (JUMP, 0.0), ("A2", 1.0)]
+
+
+def test_true_next_keys_by_hand(toy_model):
+    C = toy.routine("ab")
+    # Key visits: k1 at frame 0, k2 at 46, k3 at 85, k1 at 124, ..., k1 at 264 (the last: nothing follows it).
+    got = evaluation.true_next_keys(toy_model, C)
+    assert got[:46].tolist() == [1] * 46 and got[46:85].tolist() == [2] * 39 and got[85:124].tolist() == [0] * 39
+    assert got[263] == 0 and (got[264:] == -1).all()
+    assert (evaluation.true_next_keys(toy_model, toy.movement("a")[5:20]) == -1).all()   # no key: nothing known
+
+
+def _unseen_transition():
+    """P0, then straight to P2 along P2 → P0's path backwards (k1 → k3, which training never shows), then home."""
+    back = toy.movement("20")
+    return np.vstack([np.tile(toy.POSES[0], (toy.DWELL, 1)), back[:-toy.DWELL][::-1],
+                      np.tile(toy.POSES[2], (toy.DWELL, 1)), back])
+
+
+def test_structured_diagnosis_counts_transitions_and_zeros(toy_model):
+    routine = evaluation.structured_diagnosis(toy_model, [toy.routine("ab")])
+    assert (routine["test_transitions"], routine["unseen_transitions"], routine["distinct_unseen"],
+            routine["fallback"]) == (6, 0, [], 0)
+    odd = _unseen_transition()
+    assert toy_model.key_sequence(odd).tolist() == [0, 2, 0]
+    got = evaluation.structured_diagnosis(toy_model, [odd])
+    assert (got["test_transitions"], got["unseen_transitions"], got["distinct_unseen"]) == (2, 1, ["k1→k3"])
+    # On the way from P0 to P2, M_k (sure that k2 follows k1) gives the true next key, k3, probability 0.
+    assert round(got["share_true_next_key_zero"] * got["frames"]) >= len(toy.movement("20")) - toy.DWELL
+    both = evaluation.structured_diagnosis(toy_model, [toy.routine("ab"), odd])
+    assert both["frames"] == routine["frames"] + got["frames"] and both["test_transitions"] == 8
+
+
+@pytest.mark.xfail(strict=True, reason="the true next key is read after the last key reached offline, M_k's state "
+                                       "after the last key the model has seen online: at the frame a key is "
+                                       "reached the two differ (5 frames here)")
+def test_structured_diagnosis_on_a_routine_m_k_knows(toy_model):
+    """M_k is certain and right on the routine it was trained on: it never gives the next key probability 0."""
+    got = evaluation.structured_diagnosis(toy_model, [toy.routine("ab")])
+    assert got["share_true_next_key_zero"] == 0 and got["share_argmax_right"] == 1
+
+
+def test_the_oracle_changes_nothing_where_m_k_already_knows_the_next_key(toy_model):
+    # On the toy every template leaving a key leads to the key that follows it: told the next key, the model
+    # keeps every candidate, and with the same random numbers predicts exactly as it does unaided.
+    test = [toy.routine("ab"), toy.routine("b")]
+    oracle = evaluation.oracle_prediction_error(toy_model, test, horizon=30, n_samples=4, rng=5, every=3)
+    unaided = predictor_error(toy_model, test, horizon=30, n_samples=4, rng=5, every=3)
+    assert oracle.T.tolist() == list(range(1, 31))
+    np.testing.assert_array_equal(oracle.count, unaided.count)
+    np.testing.assert_array_equal(oracle.mean, unaided.mean)
+    np.testing.assert_array_equal(oracle.mad, unaided.mad)
+
+
+def test_synthesis_order_refuses_an_unknown_start(toy_model):
+    seq = _labelled([("A", 0, toy.routine(toy.TRAIN))])                         # the model's training data
+    with pytest.raises(ValueError, match="start must be 'pi' or 'training starts'"):
+        evaluation.synthesis_order(toy_model, [seq], [("A", 1)], n_samples=1, start="first key")
