@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from vlmm.study import calibration, paper
-from vlmm.study.paths import FIGURES
+from vlmm.study.paths import COMMITTED_FIGURES
 
 #: The digest of the calibration rule (its constants and the functions that read the sweep). Changing the rule
 #: is a deliberate commit that updates this digest; it was pinned before the sweep was first run.
@@ -77,12 +77,49 @@ def test_the_bootstrap_interval_covers_the_point_and_is_reproducible():
 
 def test_the_committed_sweep_is_not_stale():
     """Two of the committed fits are recomputed: a change to the generator, prototypes or VLMM shows here."""
-    committed = pd.read_csv(FIGURES / "calibration.csv")
+    committed = pd.read_csv(COMMITTED_FIGURES / "calibration.csv")
     assert sorted(set(committed.variability)) == list(calibration.LEVELS)
     assert committed.groupby(["dataset", "variability"]).replicate.nunique().eq(calibration.REPLICATES).all()
-    for name, r, v in (("silhouette", 1, 0.3), ("markers", 2, 0.6)):
+    # One fit through the sweep itself (replicate 0 of one level, in this process), one through counts.
+    fresh = calibration.sweep(names=("silhouette",), levels=(0.3,), n_replicates=1, n_jobs=1)
+    old = committed[(committed.dataset == "silhouette") & (committed.replicate == 0) & (committed.variability == 0.3)]
+    pd.testing.assert_frame_equal(fresh, old.reset_index(drop=True), check_dtype=False,
+                                  obj="figures/calibration.csv is stale: run `make calibration`; it")
+    for name, r, v in (("markers", 2, 0.6),):
         fresh = pd.DataFrame(calibration.counts(name, r, v))
         old = committed[(committed.dataset == name) & (committed.replicate == r) & (committed.variability == v)]
         assert fresh["count"].tolist() == old["count"].tolist(), "figures/calibration.csv is stale: run `make calibration`"
-    levels = pd.read_csv(FIGURES / "calibration_levels.csv")
+    levels = pd.read_csv(COMMITTED_FIGURES / "calibration_levels.csv")
     pd.testing.assert_frame_equal(calibration.levels(committed), levels, check_dtype=False)
+
+
+def test_the_sweep_is_the_same_in_one_process_or_two(monkeypatch):
+    """Jobs in the order data set, level, replicate, whatever the number of processes (forked: they see the
+    stand-in for :func:`calibration.counts`)."""
+    def counts(name, r, variability):
+        return [dict(dataset=name, variability=variability, replicate=r, count=int(100 * variability) + r)]
+    monkeypatch.setattr(calibration, "counts", counts)
+    one = calibration.sweep(levels=(0.0, 0.5), n_replicates=2, n_jobs=1)
+    assert one[["dataset", "variability", "replicate"]].values.tolist() == [
+        [name, v, r] for name in ("silhouette", "markers") for v in (0.0, 0.5) for r in (0, 1)]
+    assert one["count"].tolist() == [0, 1, 50, 51] * 2
+    pd.testing.assert_frame_equal(calibration.sweep(levels=(0.0, 0.5), n_replicates=2, n_jobs=2), one)
+
+
+def test_main_writes_the_sweep_and_its_levels(monkeypatch, tmp_path, capsys):
+    from vlmm.study import paths
+    table = _table(factor=(0.5, 2.0, 4.0))
+    monkeypatch.setattr(calibration, "sweep", lambda n_jobs=None: table)
+    monkeypatch.setattr(paths, "FIGURES", tmp_path)
+    assert calibration.main(["--jobs", "1"]) == 0
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "calibration.csv"), table, check_dtype=False)
+    levels = pd.read_csv(tmp_path / "calibration_levels.csv")
+    pd.testing.assert_frame_equal(levels, calibration.levels(table), check_dtype=False)
+    assert calibration.calibrated_levels(tmp_path) == {"silhouette": 0.25}
+    out = capsys.readouterr().out
+    assert "calibration: 9 levels x 5 replicates of each data set in" in out
+
+
+def test_calibrated_levels_say_how_to_make_a_missing_table(tmp_path):
+    with pytest.raises(ValueError, match="calibration_levels.csv is missing: run `make calibration`"):
+        calibration.calibrated_levels(tmp_path)

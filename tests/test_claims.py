@@ -161,3 +161,83 @@ def test_a_monte_carlo_draw_keeps_the_data_and_redraws_the_rest():
     assert sizes and all(a[k] == b[k] for k in sizes)
     assert a["fig10_structured_vs_prototype/paper"] != b["fig10_structured_vs_prototype/paper"]
     assert claims.replicate_seeds("markers", 0)[:2] == claims.replicate_seeds("markers", 0, draw=3)[:2]
+
+
+def test_typical_ratio_refuses_what_has_no_logarithm():
+    for bad in ([], [0.9, 0.0], [0.9, -1.0], [0.9, np.nan]):
+        with pytest.raises(ValueError, match="ratios must be positive and finite"):
+            claims.typical_ratio(bad)
+
+
+def test_structured_takes_the_variant_and_the_papers_memory():
+    protos = datasets.load("silhouette")  # any object: the model is only configured, not fitted
+    assert claims.structured("paper", protos, dataset="markers").max_memory == claims.STRUCTURED_N["markers"] == 4
+    assert claims.structured("paper", protos, max_memory=3).max_memory == 3
+    improved = claims.structured("improved", protos, dataset="silhouette", current_template="sample")
+    assert (improved.max_memory, improved.likelihood, improved.current_template) == ("auto", "softmin", "sample")
+    assert claims.structured("softmin only", protos, dataset="silhouette").likelihood == "softmin"
+
+
+# ------------------------------------------- the study's bookkeeping, with a stand-in for one replicate's pipeline
+@pytest.fixture
+def fake_replicate(monkeypatch):
+    """:func:`claims.replicate` replaced by a cheap stand-in: Figure 4's ratio 0.80 + 0.01 r (+ 0.001 per Monte
+    Carlo draw), Figure 9's share 1. Every call is recorded."""
+    calls = []
+
+    def replicate(name, r, variability, draw=None, perturb=False, **kwargs):
+        calls.append((name, r, variability, draw, perturb))
+        return {"fig4_vlmm5_vs_first_order/paper": 0.8 + 0.01 * r + 0.001 * (draw or 0),
+                "fig9_order_N4/paper": 1.0}
+    monkeypatch.setattr(claims, "replicate", replicate)
+    return calls
+
+
+def test_run_is_the_same_in_one_process_or_two(fake_replicate):
+    one = claims.run(n_replicates={"calibrated": 3, "stress test": 2}, n_jobs=1)
+    assert len(fake_replicate) == 2 * (3 + 2)
+    assert one.columns.tolist() == ["condition", "dataset", "replicate", "statistic", "value"]
+    assert one.groupby("condition").replicate.nunique().to_dict() == {"calibrated": 3, "stress test": 2}
+    # Each condition's performer: replicate r has the same seeds, the variability differs.
+    assert {(c[0], c[2]) for c in fake_replicate} == {(n, claims.condition_variability(n, c))
+                                                     for n in datasets.NAMES for c in claims.CONDITIONS}
+    two = claims.run(n_replicates={"calibrated": 3, "stress test": 2}, n_jobs=2)   # forked workers
+    pd.testing.assert_frame_equal(one, two)
+    # The Monte Carlo check of one data set: replicate 0 redrawn, the other data set's claims left out.
+    mc = claims.monte_carlo_table(one, names=("markers",), n_draws=2, n_jobs=1)
+    assert set(mc.dataset) == {"markers"} and fake_replicate[-2:] == [
+        ("markers", 0, claims.condition_variability("markers", "calibrated"), k, False) for k in range(2)]
+
+
+def test_main_writes_the_study_and_its_monte_carlo_check(fake_replicate, tmp_path, monkeypatch, capsys):
+    from vlmm.study import paths
+    monkeypatch.setattr(paths, "FIGURES", tmp_path)
+    assert claims.main(["--replicates", "3", "--jobs", "1"]) == 0
+    # 2 data sets x 2 conditions x 3 replicates, and 5 Monte Carlo draws of replicate 0 of each: each run once.
+    assert len(fake_replicate) == 12 + 2 * claims.MONTE_CARLO_DRAWS
+    assert len(set(fake_replicate)) == len(fake_replicate)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["claims.csv", "monte_carlo.csv", "replicates.csv"]
+    per_replicate = pd.read_csv(tmp_path / "replicates.csv")
+    assert len(per_replicate) == 12 * 2
+    verdicts = pd.read_csv(tmp_path / "claims.csv").set_index(["condition", "dataset", "claim"]).verdict
+    assert len(verdicts) == 8
+    # Ratios 0.80, 0.81, 0.82: substantially better; a share 3 of 3 (Clopper-Pearson from 0.29): inconclusive.
+    assert (verdicts.xs("fig4_vlmm5_vs_first_order", level="claim") == "holds").all()
+    assert (verdicts.xs("fig9_order_N4", level="claim") == "inconclusive").all()
+    mc = pd.read_csv(tmp_path / "monte_carlo.csv").set_index(["dataset", "statistic"])
+    assert len(mc) == len({(c.dataset, f"{c.claim}/{c.variant}") for c in claims.claims()})
+    # Draws 0.800 .. 0.804 against replicates 0.80, 0.81, 0.82: sd 0.001 sqrt(2.5) against 0.01.
+    fig4 = mc.loc[("markers", "fig4_vlmm5_vs_first_order/paper")]
+    assert (fig4.monte_carlo_sd, fig4.replicate_sd) == (pytest.approx(0.001 * np.sqrt(2.5)), pytest.approx(0.01))
+    assert fig4.share_of_variance_from_monte_carlo == pytest.approx(0.025)
+    assert np.isnan(mc.loc[("markers", "fig9_order_N4/paper")].share_of_variance_from_monte_carlo)  # no spread
+    assert capsys.readouterr().out.startswith("claims: replicates of each data set {'calibrated': 3, 'stress test': 3}")
+
+
+def test_main_study_only_runs_the_replicates_asked_for(fake_replicate, tmp_path):
+    out = tmp_path / "study.csv"
+    assert claims.main(["--study-only", str(out), "--replicates", "2", "--jobs", "1", "--perturb",
+                        "--condition", "stress test"]) == 0
+    table = pd.read_csv(out)
+    assert set(table.condition) == {"stress test"} and sorted(set(table.replicate)) == [0, 1]
+    assert len(fake_replicate) == 4 and all(perturb for *_, perturb in fake_replicate)
