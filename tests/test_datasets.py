@@ -167,3 +167,16 @@ def test_object_centred_removes_position_and_facing():
     np.testing.assert_allclose(mk.object_centred(moved), mk.object_centred(X), atol=1e-9)
     C = capture.to_configuration(mk.object_centred(X))
     np.testing.assert_allclose(capture.from_configuration(C), mk.object_centred(X), atol=1e-12)
+
+
+def test_python_m_vlmm_study_data_is_the_command_line(monkeypatch, capsys):
+    """``python -m vlmm.study.data`` (``make data``) runs :func:`datasets.main`; ``--help`` names every data set."""
+    import runpy
+    import sys
+    monkeypatch.setattr(sys, "argv", ["python -m vlmm.study.data", "--help"])
+    with pytest.raises(SystemExit) as exit_:
+        runpy.run_module("vlmm.study.data", run_name="__main__")
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m vlmm.study.data [-h] [--regenerate]")
+    assert all(name in out for name in datasets.NAMES + datasets.REAL)
