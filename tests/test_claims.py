@@ -155,8 +155,9 @@ def test_the_committed_study_has_both_conditions(committed):
 def test_a_monte_carlo_draw_keeps_the_data_and_redraws_the_rest():
     """``draw`` changes the Monte Carlo and the synthesis only: sizes agree, prediction ratios do not."""
     v = datasets.calibrated_variability("markers")
-    a, b = (claims.replicate("markers", 0, v, synthesis=False),
-            claims.replicate("markers", 0, v, synthesis=False, draw=0))
+    # One continuation from every 15th frame is Monte Carlo enough to tell two draws apart (and half the cost).
+    cheap = dict(synthesis=False, n_samples=1, every=15)
+    a, b = claims.replicate("markers", 0, v, **cheap), claims.replicate("markers", 0, v, draw=0, **cheap)
     sizes = [k for k in a if k.endswith(("n_states", "n_contexts", "n_leaves")) or k.startswith("keys/")]
     assert sizes and all(a[k] == b[k] for k in sizes)
     assert a["fig10_structured_vs_prototype/paper"] != b["fig10_structured_vs_prototype/paper"]
