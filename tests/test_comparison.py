@@ -194,8 +194,10 @@ def test_state_count_rows(rows):
     assert (structured.paper, structured.ours, structured.verdict) == (22, "22 / 16 / 9", "same")
     assert structured.why.startswith("as above; |Q| over 3 replicates 20–24 (calibrated), over 2 replicates 30–31 "
                                      "(stress test). ")
-    assert "(medians 22.0 calibrated, 30.5 stress test), with keys over 3 replicates 4–6 (calibrated) against the " \
-           "paper's 5" in structured.why
+    # The calibrated median is the paper's 22, not above it: the reason says so, from the medians.
+    assert ("Not used to calibrate (the first release's rule did): above the paper's in the stress test only (medians "
+            "22.0 calibrated, 30.5 stress test), with keys over 3 replicates 4–6 (calibrated) against the paper's 5") \
+        in structured.why
 
 
 def test_key_rows_say_whether_keys_merge_prototypes(rows):

@@ -118,11 +118,15 @@ def _sizes(rows, folder):
              "follows from the keys")
     for r in structured_states.itertuples():
         key = f"structured_N{r.N}_n_states"
+        medians = {c: _median(per_replicate, r.dataset, key, c) for c in ("calibrated", "stress test")}
+        # Where the medians lie, read from them (it was once written as "above ... in both" whatever they were).
+        above = [c for c, m in medians.items() if m > r.paper_n_states]
+        side = ("above the paper's in both conditions" if len(above) == 2 else
+                f"above the paper's in the {above[0]} only" if above else "above the paper's in neither condition")
         why = (f"as above; |Q| {_range(per_replicate, r.dataset, key)} (calibrated), "
                f"{_range(per_replicate, r.dataset, key, 'stress test')} (stress test). Not used to calibrate "
-               f"(the first release's rule did): above the paper's in both conditions (medians "
-               f"{_median(per_replicate, r.dataset, key):.1f} calibrated, "
-               f"{_median(per_replicate, r.dataset, key, 'stress test'):.1f} stress test), with keys "
+               f"(the first release's rule did): {side} (medians "
+               f"{medians['calibrated']:.1f} calibrated, {medians['stress test']:.1f} stress test), with keys "
                f"{_range(per_replicate, r.dataset, 'keys/paper')} (calibrated) against the paper's "
                f"{paper.KEY_PROTOTYPES[r.dataset]}")
         _row(rows, f"structured M_k states, N = {r.N}", r.dataset, r.paper_n_states,
