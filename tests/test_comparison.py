@@ -185,7 +185,8 @@ def test_state_count_rows(rows):
     assert (sil.paper, sil.ours, sil.verdict) == (117, "117 / 100 / 90", "same")
     assert sil.why == (f"ours: automaton states |Q| / tree nodes / leaves, on the calibrated performer's data; "
                        f"{comparison.STATES_RULE}. |Q| over 3 replicates 110–121 (calibrated), over 2 replicates "
-                       f"150–160 (stress test); identical repetitions (variability 0) give 62. {SILHOUETTE_CALIBRATION}")
+                       f"150–160 (stress test); identical repetitions (variability 0) give 62. "
+                       f"{SILHOUETTE_CALIBRATION}")
     mot = _row(rows, "prototype VLMM states, N = 20", "markers")
     # No replicate statistics for it: the ranges say so ("–"); the median of 80 and 82 at variability 0.
     assert (mot.paper, mot.ours, mot.verdict) == (226, "200 / 150 / 120", "differs")
@@ -196,8 +197,8 @@ def test_state_count_rows(rows):
                                      "(stress test). ")
     # The calibrated median is the paper's 22, not above it: the reason says so, from the medians.
     assert ("Not used to calibrate (the first release's rule did): above the paper's in the stress test only (medians "
-            "22.0 calibrated, 30.5 stress test), with keys over 3 replicates 4–6 (calibrated) against the paper's 5") \
-        in structured.why
+            "22.0 calibrated, 30.5 stress test), with keys over 3 replicates 4–6 (calibrated) against the paper's "
+            "5") in structured.why
 
 
 def test_key_rows_say_whether_keys_merge_prototypes(rows):
@@ -269,7 +270,8 @@ def test_rows_beyond_the_paper(rows):
         "segments only the VLMM, only the baseline names)")
     assert measured.ours["tracking help: extrapolation"] == "c 1 s: extrapolation 1.00"
     assert measured.ours["tracking help: short gaps"] == "c 0.5 s: extrapolation 0.50, bridge 0.75"
-    assert measured.why["tracking help: bridge"] == f"beyond the paper; rule: {comparison.OCCLUSION_RULES['occlusion_bridge']}"
+    rule = comparison.OCCLUSION_RULES["occlusion_bridge"]
+    assert measured.why["tracking help: bridge"] == f"beyond the paper; rule: {rule}"
 
 
 def test_a_missing_csv_names_itself(tmp_path):

@@ -98,7 +98,8 @@ def test_live_front_end_asks_the_kernel(monkeypatch):
 
 def test_sliders_print_one_line_where_no_one_looks(capsys):
     assert explore.primer_sliders() is None
-    assert capsys.readouterr().out == "Sliders for ε, N and the slip rate appear here when this notebook runs in Jupyter.\n"
+    assert capsys.readouterr().out == ("Sliders for ε, N and the slip rate appear here when this notebook runs in "
+                                       "Jupyter.\n")
     assert explore.prototypes_sliders(datasets.load("markers")) is None
     assert capsys.readouterr().out.startswith("Sliders for the number of prototypes and λ appear here")
 

@@ -362,7 +362,8 @@ def test_calibration_figure_shows_every_panel_and_the_level(styled):
     sil = levels[(levels.dataset == "silhouette") & (levels.definition == "states") & (levels.base == "nats")].iloc[0]
     assert titles[0] == (f"silhouette: automaton states |Q|; calibrated {sil.level:.2f} [{sil.low:.2f}, "
                          f"{sil.high:.2f}]")
-    assert titles[2:] == ["markers: automaton states |Q|; not bracketed (below)", "markers: PST nodes; not bracketed (below)"]
+    assert titles[2:] == ["markers: automaton states |Q|; not bracketed (below)",
+                          "markers: PST nodes; not bracketed (below)"]
     for ax in axes:
         # Two N, each in nats and bits, with min-max bars; the paper's two counts dotted.
         assert len([c for c in ax.containers if c.has_yerr]) == 4 and ax.get_yscale() == "log"
