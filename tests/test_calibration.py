@@ -1,6 +1,7 @@
 """The calibration of the synthetic performer (vlmm/study/calibration.py): its rule pinned, its reading, its staleness."""
 import hashlib
 import inspect
+import multiprocessing
 
 import numpy as np
 import pandas as pd
@@ -93,17 +94,28 @@ def test_the_committed_sweep_is_not_stale():
     pd.testing.assert_frame_equal(calibration.levels(committed), levels, check_dtype=False)
 
 
-def test_the_sweep_is_the_same_in_one_process_or_two(monkeypatch):
-    """Jobs in the order data set, level, replicate, whatever the number of processes (forked: they see the
-    stand-in for :func:`calibration.counts`)."""
-    def counts(name, r, variability):
-        return [dict(dataset=name, variability=variability, replicate=r, count=int(100 * variability) + r)]
-    monkeypatch.setattr(calibration, "counts", counts)
+def _counts(name, r, variability):
+    """A stand-in for :func:`calibration.counts`: one count, 100 v + r."""
+    return [dict(dataset=name, variability=variability, replicate=r, count=int(100 * variability) + r)]
+
+
+def test_the_sweep_runs_data_set_level_replicate_in_order(monkeypatch):
+    monkeypatch.setattr(calibration, "counts", _counts)
     one = calibration.sweep(levels=(0.0, 0.5), n_replicates=2, n_jobs=1)
     assert one[["dataset", "variability", "replicate"]].values.tolist() == [
         [name, v, r] for name in ("silhouette", "markers") for v in (0.0, 0.5) for r in (0, 1)]
     assert one["count"].tolist() == [0, 1, 50, 51] * 2
-    pd.testing.assert_frame_equal(calibration.sweep(levels=(0.0, 0.5), n_replicates=2, n_jobs=2), one)
+
+
+#: Worker processes see a stand-in set in this one only when they are forked (Linux's default before Python 3.14).
+FORKED = multiprocessing.get_start_method() == "fork"
+
+
+@pytest.mark.skipif(not FORKED, reason="the workers would not see the stand-in (not forked)")
+def test_the_sweep_is_the_same_in_one_process_or_two(monkeypatch):
+    monkeypatch.setattr(calibration, "counts", _counts)
+    pd.testing.assert_frame_equal(calibration.sweep(levels=(0.0, 0.5), n_replicates=2, n_jobs=2),
+                                  calibration.sweep(levels=(0.0, 0.5), n_replicates=2, n_jobs=1))
 
 
 def test_main_writes_the_sweep_and_its_levels(monkeypatch, tmp_path, capsys):

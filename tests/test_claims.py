@@ -1,4 +1,6 @@
 """The claims' rules, their aggregation over replicates, and the replicate study re-run in part."""
+import multiprocessing
+
 import numpy as np
 import pandas as pd
 import precision
@@ -194,7 +196,7 @@ def fake_replicate(monkeypatch):
     return calls
 
 
-def test_run_is_the_same_in_one_process_or_two(fake_replicate):
+def test_run_has_every_statistic_of_every_replicate(fake_replicate):
     one = claims.run(n_replicates={"calibrated": 3, "stress test": 2}, n_jobs=1)
     assert len(fake_replicate) == 2 * (3 + 2)
     assert one.columns.tolist() == ["condition", "dataset", "replicate", "statistic", "value"]
@@ -202,12 +204,20 @@ def test_run_is_the_same_in_one_process_or_two(fake_replicate):
     # Each condition's performer: replicate r has the same seeds, the variability differs.
     assert {(c[0], c[2]) for c in fake_replicate} == {(n, claims.condition_variability(n, c))
                                                      for n in datasets.NAMES for c in claims.CONDITIONS}
-    two = claims.run(n_replicates={"calibrated": 3, "stress test": 2}, n_jobs=2)   # forked workers
-    pd.testing.assert_frame_equal(one, two)
     # The Monte Carlo check of one data set: replicate 0 redrawn, the other data set's claims left out.
     mc = claims.monte_carlo_table(one, names=("markers",), n_draws=2, n_jobs=1)
     assert set(mc.dataset) == {"markers"} and fake_replicate[-2:] == [
         ("markers", 0, claims.condition_variability("markers", "calibrated"), k, False) for k in range(2)]
+
+
+#: Worker processes see a stand-in set in this one only when they are forked (Linux's default before Python 3.14).
+FORKED = multiprocessing.get_start_method() == "fork"
+
+
+@pytest.mark.skipif(not FORKED, reason="the workers would not see the stand-in (not forked)")
+def test_run_is_the_same_in_one_process_or_two(fake_replicate):
+    n = {"calibrated": 3, "stress test": 2}
+    pd.testing.assert_frame_equal(claims.run(n_replicates=n, n_jobs=2), claims.run(n_replicates=n, n_jobs=1))
 
 
 def test_main_writes_the_study_and_its_monte_carlo_check(fake_replicate, tmp_path, monkeypatch, capsys):
