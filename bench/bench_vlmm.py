@@ -30,12 +30,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import spearmanr
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
+# A worker process (--worker) must carry nothing but the library it measures: the driver's own imports
+# (scipy.stats, the study's symbol sources) are made inside the functions that use them.
 from vlmm import _io  # noqa: E402
-from vlmm.study.data.sources import ContextTreeSource  # noqa: E402
 from vlmm.selection import EPSILONS  # noqa: E402
 
 SMOOTHINGS = ("witten-bell", "kneser-ney")
@@ -264,6 +264,7 @@ def main():
     lines += ["## Fit time and memory", "",
               "| case | library | states | fit (s) | peak RSS (MB) | fit increment (MB) | time vs vlmc |",
               "|---|---|---|---|---|---|---|"]
+    from vlmm.study.data.sources import ContextTreeSource
     src70 = ContextTreeSource.random(70, 6, rng)
     src10 = ContextTreeSource.random(10, 6, rng)
     cases = [("alphabet 70, 300k tokens, N=20", src70, 300_000, 20, True),
@@ -491,6 +492,7 @@ def main():
                      f"over {', '.join(f'{b:g}' for b in bests)}; the best single fixed ε ({fixed:g}) is up "
                      f"to {regret[sm][fixed]:+.4f} from the best on some split")
     wb = {N: [r for r in nested if r[1] == N and r[2] == SMOOTHINGS[0]] for N in (12, 20)}
+    from scipy.stats import spearmanr
     rho_seen = {N: spearmanr([seen[r[0]] for r in rows], np.log10([r[5] for r in rows])).statistic
                 for N, rows in wb.items()}
     rho_chosen = {N: spearmanr(np.log10([r[3] for r in rows]), np.log10([r[5] for r in rows])).statistic

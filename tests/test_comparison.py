@@ -101,6 +101,7 @@ def _folder(tmp_path):
              n_events=np.nan, identical=False, same_share=0.0)])
     _write(tmp_path, "fig12_recognition.csv", RECOGNITION)
     _write(tmp_path, "fig13_occlusion.csv", OCCLUSION)
+    _write(tmp_path, "fig13_occlusion_paired.csv", PAIRED)
     return tmp_path
 
 
@@ -128,7 +129,27 @@ RECOGNITION = [dict(dataset="silhouette", method=recognition.METHODS[key],
                for key, mode, acc, a, b in (("vlmm", "repetition", 1.0, 0, 0), ("vlmm", "prefix", 0.95, 0, 0),
                                             ("first", "prefix", 0.9, 5, 0), ("hmm", "prefix", 0.7, 6, 1),
                                             ("structured", "online", 0.85, np.nan, np.nan),
-                                            ("window", "online", 0.9, np.nan, np.nan))]
+                                            ("window_first", "online", 0.88, np.nan, np.nan),
+                                            ("window", "online", 0.9, np.nan, np.nan),
+                                            ("majority", "online", 0.3, np.nan, np.nan))]
+#: The fresh performers' rows: the VLMM 0.9; first order 0.8 (6:0, p = 1/64, better), N = 0 0.85 (4:1, p = 0.19,
+#: unclear), the HMM 0.7 (8:0, better): inconclusive; the majority class 0.4, below every recogniser.
+RECOGNITION += [dict(dataset="silhouette", method=recognition.METHODS[key], mode=comparison.FRESH_MODE, accuracy=acc,
+                     n=40, vlmm_only=a, method_only=b)
+                for key, acc, a, b in (("vlmm", 0.9, 0, 0), ("first", 0.8, 6, 0), ("bag", 0.85, 4, 1),
+                                       ("hmm", 0.7, 8, 0), ("majority", 0.4, 0, 0))]
+#: fig13_occlusion_paired.csv for case c: the bridge against its best same-information fill (the lookup, mean 0.4;
+#: the spline beside it is weaker) at 1 s below 1 (holds), at 0.5 s straddling 1 (inconclusive); the
+#: extrapolation against the first-order model at 1 s above 1 (fails).
+PAIRED = [dict(dataset="c", gap_s=g, model=m, baseline=b, ratio=r, low=lo, high=hi, n=10, model_mean=r * mean,
+               baseline_mean=mean)
+          for g, m, b, r, lo, hi, mean in ((0.5, "bridge", "lookup", 1.0, 0.9, 1.1, 0.4),
+                                           (0.5, "bridge", "spline", 0.4, 0.3, 0.5, 1.0),
+                                           (1.0, "bridge", "lookup", 0.8, 0.7, 0.9, 0.4),
+                                           (1.0, "bridge", "spline", 0.3, 0.2, 0.4, 1.0),
+                                           (0.5, "extrapolation", "first_order", 0.9, 0.8, 1.05, 0.5),
+                                           (1.0, "extrapolation", "first_order", 1.2, 1.1, 1.3, 0.5),
+                                           (1.0, "extrapolation", "hold", 0.3, 0.2, 0.4, 2.0))]
 #: fig13_occlusion.csv for one case: at 0.5 s the better interpolation is the line (0.8), at 1 s the spline (1.0).
 OCCLUSION = [dict(dataset="c", method=m, gap_s=g, mean=v, mad=0.1, n=5)
              for m, values in dict(spline=(1.0, 1.0), linear=(0.8, 2.0), extrapolation=(0.4, 1.0),
@@ -156,14 +177,14 @@ def _row(table, quantity, dataset):
 
 def test_the_table_has_every_row_in_order(rows):
     assert list(rows.columns) == ["quantity", "dataset", "paper", "ours", "verdict", "stress_test", "why"]
-    # 10 settings, 2 + 2 x 2 + 1 sizes, 3 claims, 1 real-motion comparison, 3 + 3 claims the paper never measured.
-    assert len(rows) == 27
+    # 10 settings, 2 + 2 x 2 + 1 sizes, 3 claims, 1 real-motion comparison, 5 + 3 claims the paper never measured.
+    assert len(rows) == 29
     assert rows.quantity.tolist()[10:] == [
         "prototype VLMM states, N = 5", "prototype VLMM states, N = 20", "key prototypes (keys)",
         "atomic behaviours", "key prototypes (keys)", "atomic behaviours", "structured M_k states, N = 4",
         "fig4 vlmm5 vs first order", "fig10 share of horizons better (improved)", "fig9 order N4 (beyond the paper)",
         "real motion: structured vs vlmm", "recognition: offline", "recognition: vs baselines",
-        "recognition: online", "tracking help: bridge", "tracking help: extrapolation", "tracking help: short gaps"]
+        "recognition: online", "recognition: fresh performers", "recognition: above majority", "tracking help: bridge", "tracking help: extrapolation", "tracking help: short gaps"]
 
 
 def test_settings_rows_are_the_papers_and_the_data_sets(rows):
@@ -264,12 +285,17 @@ def test_rows_beyond_the_paper(rows):
     assert (measured.paper == "claimed, not measured").all()
     assert measured.verdict.to_dict() == {
         "recognition: offline": "holds", "recognition: vs baselines": "inconclusive", "recognition: online": "holds",
-        "tracking help: bridge": "holds", "tracking help: extrapolation": "fails", "tracking help: short gaps": "holds"}
+        "recognition: fresh performers": "inconclusive", "recognition: above majority": "holds",
+        "tracking help: bridge": "holds", "tracking help: extrapolation": "fails",
+        "tracking help: short gaps": "inconclusive"}
     assert measured.ours["recognition: vs baselines"] == (
         "silhouette first 0.5 s: VLMM 0.950, first order 0.900 (5:0, p = 0.03), HMM 0.700 (6:1, p = 0.06) (a:b: "
         "segments only the VLMM, only the baseline names)")
-    assert measured.ours["tracking help: extrapolation"] == "c 1 s: extrapolation 1.00"
-    assert measured.ours["tracking help: short gaps"] == "c 0.5 s: extrapolation 0.50, bridge 0.75"
+    assert measured.ours["tracking help: bridge"] == "c 1 s: against lookup 0.80 [0.70, 0.90]"
+    assert measured.ours["tracking help: extrapolation"] == "c 1 s: against first_order 1.20 [1.10, 1.30]"
+    assert measured.ours["tracking help: short gaps"] == "c 0.5 s: against lookup 1.00 [0.90, 1.10]"
+    assert measured.ours["recognition: fresh performers"].startswith(
+        "silhouette (40 segments): VLMM 0.900, first order 0.800 (6:0, p = 0.016), N = 0 0.850 (4:1, p = 0.188)")
     rule = comparison.OCCLUSION_RULES["occlusion_bridge"]
     assert measured.why["tracking help: bridge"] == f"beyond the paper; rule: {rule}"
 

@@ -446,9 +446,6 @@ def test_structured_diagnosis_counts_transitions_and_zeros(toy_model):
     assert both["frames"] == routine["frames"] + got["frames"] and both["test_transitions"] == 8
 
 
-@pytest.mark.xfail(strict=True, reason="the true next key is read after the last key reached offline, M_k's state "
-                                       "after the last key the model has seen online: at the frame a key is "
-                                       "reached the two differ (5 frames here)")
 def test_structured_diagnosis_on_a_routine_m_k_knows(toy_model):
     """M_k is certain and right on the routine it was trained on: it never gives the next key probability 0."""
     got = evaluation.structured_diagnosis(toy_model, [toy.routine("ab")])

@@ -412,6 +412,40 @@ def true_next_keys(model, C):
     return out
 
 
+def _next_key_after_belief(model, C, frames, believed):
+    """The key that really follows the key the model believes it last reached, at each of ``frames``.
+
+    :func:`true_next_keys` reads the last key reached from the whole sequence; the model knows a key only
+    once its frames are settled (a derivative window later), so around the frame a key is reached the two
+    differ, and judging the model's next key against the offline one would count those frames as wrong.
+    Here the truth at frame t is the key of the first visit, after the latest visit at or before t of the
+    key the model believes in, that differs from it (-1 where there is none, or where the model believes in
+    a key not visited by then).
+    """
+    tokens, starts = model.prototype_sequence(C)
+    keys = model.key_of_[tokens]
+    visit = keys >= 0
+    at, keys = starts[visit], keys[visit]
+    out = np.full(len(frames), -1)
+    if keys.size == 0:
+        return out
+    nxt = np.full(keys.size, -1)
+    for i in range(keys.size - 2, -1, -1):
+        nxt[i] = keys[i + 1] if keys[i + 1] != keys[i] else nxt[i + 1]
+    n_keys = len(model.keys_)
+    latest = np.full((keys.size, n_keys), -1)                  # latest[i, c]: the last visit <= i of key c
+    for i, c in enumerate(keys):
+        if i:
+            latest[i] = latest[i - 1]
+        latest[i, c] = i
+    last = np.searchsorted(at, np.asarray(frames), side="right") - 1
+    ok = (last >= 0) & (np.asarray(believed) >= 0)
+    v = np.full(len(frames), -1)
+    v[ok] = latest[last[ok], np.asarray(believed)[ok]]
+    out[v >= 0] = nxt[v[v >= 0]]
+    return out
+
+
 def structured_diagnosis(model, sequences):
     """Why a structured model predicts as it does on test data (the diagnosis of Figure 10).
 
@@ -437,7 +471,7 @@ def structured_diagnosis(model, sequences):
     for s in sequences:
         C = getattr(s, "C", s)
         b = model.beliefs(C)
-        truth = true_next_keys(model, C)[b.frame]
+        truth = _next_key_after_belief(model, C, b.frame, b.key)
         ok = (b.key >= 0) & (truth >= 0) & (b.posterior.sum(axis=1) > 0)
         zero += int(np.sum(model.key_probs(b.state[ok])[np.arange(ok.sum()), truth[ok]] == 0))
         best = b.to_key[ok, _ties.argmax(b.posterior[ok], axis=1)]
