@@ -136,10 +136,11 @@ def resolve(name):
 
 
 def is_attribute(cls, name):
-    """An instance attribute: a dataclass field, or set as ``self.name =`` in the class or a base."""
+    """An instance attribute: a dataclass field, or set as ``self.name =`` (alone or in a tuple of ``self.``
+    targets) in the class or a base."""
     if is_dataclass(cls) and name in {f.name for f in fields(cls)}:
         return True
-    return any(re.search(rf"\bself\.{re.escape(name)}\s*=", inspect.getsource(base))
+    return any(re.search(rf"\bself\.{re.escape(name)}\s*(,\s*self\.\w+\s*)*=", inspect.getsource(base))
                for base in cls.__mro__ if base.__module__.startswith("vlmm"))
 
 
