@@ -88,13 +88,19 @@ def dtw(a, b, table=None):
         cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
     else:
         cost = np.asarray(table)[np.asarray(a)[:, None], np.asarray(b)[None, :]]
+    return float(dtw_table(cost)[-1, -1])
+
+
+def dtw_table(cost):
+    """The DTW recursion, cell by cell, straight from its definition: D[i, j] for every prefix pair."""
+    import numpy as np
     n, m = cost.shape
     D = np.full((n + 1, m + 1), np.inf)
     D[0, 0] = 0.0
     for i in range(1, n + 1):
         for j in range(1, m + 1):
             D[i, j] = cost[i - 1, j - 1] + min(D[i - 1, j - 1], D[i - 1, j], D[i, j - 1])
-    return float(D[n, m])
+    return D[1:, 1:]
 
 
 def fold_sequences(seqs, cv):

@@ -15,15 +15,7 @@ from vlmm.study.evaluation import JUMP, movement_blocks, order_fractions, templa
 from vlmm.structured import key_prototypes, pause_keys
 
 
-def brute_dtw(cost):
-    """The DTW recursion, cell by cell, straight from its definition."""
-    n, m = cost.shape
-    D = np.full((n + 1, m + 1), np.inf)
-    D[0, 0] = 0.0
-    for i in range(1, n + 1):
-        for j in range(1, m + 1):
-            D[i, j] = cost[i - 1, j - 1] + min(D[i - 1, j - 1], D[i - 1, j], D[i, j - 1])
-    return D[1:, 1:]
+brute_dtw = ref.dtw_table
 
 
 def test_pairwise_matches_single_dtw(rng):
