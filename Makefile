@@ -53,7 +53,8 @@ CALIBRATED := figures/calibration_levels.csv
 # leaves a half-written notebook).
 EXECUTED := .tmp/executed
 execute = $(BIN)/python tools/execute.py $(1)
-NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env \
+# (Without hypothesis's plugin, which no notebook uses: importing it costs each pytest process about 1.3 s.)
+NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env -p no:hypothesispytest \
 	--nbval-sanitize-with notebooks/sanitize.cfg
 
 .PHONY: all figures solutions data test unit nbval bench readme lab scrub clean venv portability \
