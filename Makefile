@@ -58,7 +58,7 @@ NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env -p no:hypothesispyt
 	--nbval-sanitize-with notebooks/sanitize.cfg
 
 .PHONY: all figures solutions data test unit nbval bench readme lab scrub clean venv portability \
-	portability-report fragility calibration robustness
+	portability-report fragility calibration study robustness
 # `make` (all): the figures and the worked solutions.
 all: figures solutions
 
@@ -126,14 +126,19 @@ calibration: | $(STAMP)
 	$(BIN)/python -m vlmm.study.calibration
 
 # The replicate study in both conditions (vlmm/study/claims.py), a script rather than a notebook: it runs its
-# replicates in parallel processes. `make figures` runs the calibrated condition; the stress test's replicates
-# and the Monte Carlo draws are their own target, as the calibration sweep is (the build's time budget): run by
-# hand (about a minute), their committed CSVs are read here, and `make test` fails when they are stale.
+# replicates in parallel processes. Its replicates (both conditions) and the Monte Carlo draws are their own
+# target, `make study`, as the calibration sweep is (the build's time budget): run by hand (about two minutes),
+# their committed CSVs (every bit) are read by `make figures`, which makes the verdicts and tables from them,
+# and `make test` re-runs replicate 0 of each condition and fails, naming the target, when they are stale.
+# `make robustness` re-runs the stress test's replicates and the draws only (about a minute).
+STUDY := figures/calibrated_replicates.csv
 ROBUSTNESS := figures/stress_test_replicates.csv figures/monte_carlo_draws.csv
+study: | $(STAMP)
+	$(BIN)/python -m vlmm.study.claims --study
 robustness: | $(STAMP)
 	$(BIN)/python -m vlmm.study.claims --robustness
 CLAIMS := figures/claims.csv figures/replicates.csv figures/monte_carlo.csv
-$(CLAIMS) &: $(DATA) $(STUDY_LIB) $(CALIBRATED) $(ROBUSTNESS) | $(STAMP)
+$(CLAIMS) &: $(STUDY_LIB) $(STUDY) $(ROBUSTNESS) | $(STAMP)
 	$(BIN)/python -m vlmm.study.claims
 	touch $(CLAIMS)
 
@@ -175,8 +180,8 @@ $(EXECUTED)/solutions/09-real-motion-solutions.done: $(REAL)
 solutions: $(SOLUTION_STAMPS)
 
 # Longest first, so that two jobs at a time keep both cores busy to the end.
-FIGURES := $(CLAIMS) $(FIG09) $(FIG06) $(FIG10) $(FIG08) $(FIG05) $(FIG11) $(FIG03) $(FIG02) $(FIG04) \
-	$(FIG01) $(FIG00) $(FIG07)
+FIGURES := $(FIG09) $(FIG06) $(FIG10) $(FIG08) $(FIG05) $(FIG11) $(FIG03) $(FIG02) $(FIG04) \
+	$(FIG01) $(FIG00) $(CLAIMS) $(FIG07)
 # The README's generated blocks (tools/readme.py) are made from the table and the benchmark files, so
 # `make figures` leaves them in sync with what it wrote, and `make test` after it passes.
 READMES := README.md notebooks/README.md book/report.md book/benchmarks.md book/library.md

@@ -108,7 +108,7 @@ def _shown(v):
 
 
 def _same_bits(stored, v):
-    """A value ``make robustness`` wrote (``%.17g``, every bit) against a fresh one: every bit on Linux x86-64,
+    """A value ``make study`` wrote (``%.17g``, every bit) against a fresh one: every bit on Linux x86-64,
     at ``replicates.csv``'s shown precision elsewhere (``tests/precision.py``)."""
     if precision.exact():
         return stored == ("" if np.isnan(v) else f"{v:.17g}")
@@ -121,13 +121,14 @@ def test_replicate_zero_is_reproduced(name, condition):
     """Re-run one replicate of the study from scratch: it must give the committed numbers, as written.
 
     Each fresh value is written as ``replicates.csv`` writes it (``%.6g``) and compared with the committed
-    line: the same text on x86-64, and at the shown precision elsewhere (``tests/precision.py``). The stress
-    test's replicates are committed by ``make robustness`` (every bit) and read by ``make figures``: here they
-    are checked against a fresh replicate at the same shown precision, so a change of the library that moves
-    them fails until ``make robustness`` is run again.
+    line: the same text on x86-64, and at the shown precision elsewhere (``tests/precision.py``). The
+    replicates are committed by ``make study`` (every bit) and read by ``make figures``: here they are checked
+    against a fresh replicate (every bit on x86-64), so a change of the library that moves them fails until
+    ``make study`` (or, for the stress test, ``make robustness``) is run again.
     """
     fresh = claims.replicate(name, 0, claims.condition_variability(name, condition))
-    files = ["replicates.csv"] + (["stress_test_replicates.csv"] if condition == "stress test" else [])
+    files = ["replicates.csv", "calibrated_replicates.csv" if condition == "calibrated" else "stress_test_replicates.csv"]
+    target = "study" if condition == "calibrated" else "robustness"
     head = f"{condition},{name},0,"
     for file in files:
         lines = (COMMITTED_FIGURES / file).read_text().splitlines()
@@ -137,7 +138,7 @@ def test_replicate_zero_is_reproduced(name, condition):
             if file == "replicates.csv":
                 assert precision.same(f"{head}{k},{stored[k]}", f"{head}{k},{_shown(v)}"), k
             else:
-                assert _same_bits(stored[k], v), f"{file} is stale ({k}): run `make robustness`"
+                assert _same_bits(stored[k], v), f"{file} is stale ({k}): run `make {target}`"
 
 
 def test_a_committed_monte_carlo_draw_is_reproduced():
@@ -258,31 +259,42 @@ def test_run_is_the_same_in_one_process_or_two(fake_replicate):
 def test_main_writes_the_study_and_its_monte_carlo_check(fake_replicate, tmp_path, monkeypatch, capsys):
     from vlmm.study import paths
     monkeypatch.setattr(paths, "FIGURES", tmp_path)
-    # The committed files are read from tmp_path: the calibrated levels copied, the robustness files made below.
+    # The committed files are read from tmp_path: the calibrated levels copied, the study's files made below.
     (tmp_path / "calibration_levels.csv").write_bytes((COMMITTED_FIGURES / "calibration_levels.csv").read_bytes())
     monkeypatch.setattr(paths, "COMMITTED_FIGURES", tmp_path)
-    with pytest.raises(ValueError, match=r"stress_test_replicates.csv is missing: run `make robustness`"):
-        claims.main(["--replicates", "3", "--jobs", "1"])
+    with pytest.raises(ValueError, match=r"calibrated_replicates.csv is missing: run `make study`"):
+        claims.main([])
     # `make robustness`: the stress test's 2 data sets x 3 replicates and 5 Monte Carlo draws of replicate 0 of
-    # each, at every bit.
+    # each, at every bit; the calibrated replicates are still missing.
     del fake_replicate[:]
     assert claims.main(["--robustness", "--replicates", "3", "--jobs", "1"]) == 0
     assert len(fake_replicate) == 6 + 2 * claims.MONTE_CARLO_DRAWS == len(set(fake_replicate))
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["calibration_levels.csv", *claims.ROBUSTNESS])
-    assert capsys.readouterr().out.startswith("robustness: stress-test replicates of each data set 3 and 5 Monte")
+    assert capsys.readouterr().out.startswith("robustness: replicates of each data set {'stress test': 3} and 5 Monte")
+    with pytest.raises(ValueError, match=r"calibrated_replicates.csv is missing: run `make study`"):
+        claims.main([])
+    # `make study`: both conditions' 2 data sets x 3 replicates and the draws, at every bit.
+    del fake_replicate[:]
+    assert claims.main(["--study", "--replicates", "3", "--jobs", "1"]) == 0
+    assert len(fake_replicate) == 12 + 2 * claims.MONTE_CARLO_DRAWS == len(set(fake_replicate))
+    assert {(c[0], c[2]) for c in fake_replicate if c[3] is None} == {
+        (n, claims.condition_variability(n, c)) for n in datasets.NAMES for c in claims.CONDITIONS}
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["calibration_levels.csv", *claims.STUDY])
+    assert capsys.readouterr().out.startswith("study: replicates of each data set {'calibrated': 3, 'stress test': 3}")
     stress = pd.read_csv(tmp_path / "stress_test_replicates.csv")
     assert set(stress.condition) == {"stress test"} and len(stress) == 6 * 2
-    # `make figures`: the calibrated condition, run; the stress test and the draws, read.
+    # `make figures`: nothing run; the verdicts and tables made from the committed replicates and draws.
     del fake_replicate[:]
-    assert claims.main(["--replicates", "3", "--jobs", "1"]) == 0
-    assert len(fake_replicate) == 6 and {c[2] for c in fake_replicate} == {
-        claims.condition_variability(n, "calibrated") for n in datasets.NAMES}
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["calibration_levels.csv", *claims.ROBUSTNESS,
+    assert claims.main([]) == 0
+    assert not fake_replicate
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["calibration_levels.csv", *claims.STUDY,
                                                                 *claims.OUTPUTS])
     per_replicate = pd.read_csv(tmp_path / "replicates.csv")
     assert len(per_replicate) == 12 * 2
     pd.testing.assert_frame_equal(per_replicate[per_replicate.condition == "stress test"].reset_index(drop=True),
                                   stress)
+    pd.testing.assert_frame_equal(per_replicate[per_replicate.condition == "calibrated"].reset_index(drop=True),
+                                  pd.read_csv(tmp_path / "calibrated_replicates.csv"))
     verdicts = pd.read_csv(tmp_path / "claims.csv").set_index(["condition", "dataset", "claim"]).verdict
     assert len(verdicts) == 8
     # Ratios 0.80, 0.81, 0.82: substantially better; a share 3 of 3 (Clopper-Pearson from 0.29): inconclusive.

@@ -19,7 +19,7 @@ REGENERATED = os.environ.get("VLMM_REGENERATED")
 # Written by the replicate study (python -m vlmm.study.claims) and by `make fragility` (tools/portability.py), not by a
 # notebook: tests/test_claims.py re-runs a replicate of each data set, and checks fragility.csv is current.
 FRAGILITY = ("fragility.csv", "fragility_causes.csv")
-MADE_ELSEWHERE = (*claims.OUTPUTS, *claims.ROBUSTNESS, *calibration.OUTPUTS, *FRAGILITY)
+MADE_ELSEWHERE = (*claims.OUTPUTS, *claims.STUDY, *calibration.OUTPUTS, *FRAGILITY)
 # RMS tolerance for PNGs: an identical re-render gives 0, an anti-aliasing
 # change about 7, a real change (a moved curve, a 5° camera turn) 20 or more.
 PNG_TOLERANCE = 5.0

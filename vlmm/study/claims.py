@@ -573,35 +573,42 @@ def monte_carlo_table(per_replicate, draws):
 #: What ``make robustness`` (``python -m vlmm.study.claims --robustness``) writes into ``figures/``, and
 #: ``make figures`` reads from the committed ones: the stress test's replicates and the Monte Carlo draws.
 ROBUSTNESS = ("stress_test_replicates.csv", "monte_carlo_draws.csv")
+#: What ``make study`` (``python -m vlmm.study.claims --study``) writes into ``figures/``: every replicate of the
+#: study, the calibrated condition's beside the stress test's and the Monte Carlo draws (:data:`ROBUSTNESS`),
+#: at every bit; ``make figures`` makes the verdicts and tables (:data:`OUTPUTS`) from the committed ones.
+STUDY = ("calibrated_replicates.csv", *ROBUSTNESS)
 
 
-def read_robustness(folder=None):
-    """The committed stress-test replicates and Monte Carlo draws (:data:`ROBUSTNESS`), with a clear error
-    naming the target to run when one is missing."""
+def read_study(folder=None):
+    """The committed replicates of both conditions and the Monte Carlo draws (:data:`STUDY`), with a clear
+    error naming the target to run when one is missing."""
     import pandas as pd
     from . import paths
     folder = paths.COMMITTED_FIGURES if folder is None else folder
     out = []
-    for name in ROBUSTNESS:
+    for name in STUDY:
         path = folder / name
         if not path.exists():
-            raise ValueError(f"{path} is missing: run `make robustness`")
+            raise ValueError(f"{path} is missing: run `make {'robustness' if name in ROBUSTNESS else 'study'}`")
         out.append(pd.read_csv(path))
     return tuple(out)
 
 
 def main(argv=None):
-    """``python -m vlmm.study.claims`` (run by ``make figures``): the replicate study in both conditions.
+    """``python -m vlmm.study.claims`` (run by ``make figures``): the verdicts of the replicate study.
 
-    Runs the calibrated condition and writes ``claims.csv`` (the verdicts),
-    ``replicates.csv`` (every statistic of every replicate, both conditions)
-    and ``monte_carlo.csv`` (the check of :func:`monte_carlo_table`) into
-    ``figures/``. The stress test's replicates and the Monte Carlo draws
-    are read from their committed files (:data:`ROBUSTNESS`): ``--robustness``
-    (``make robustness``) recomputes those instead, apart from ``make figures``
-    as the calibration sweep is (``make calibration``), for the build's time
-    budget; ``make test`` re-runs one replicate of each and fails when they
-    are stale (``tests/test_claims.py``).
+    Reads the committed replicates of both conditions and the Monte Carlo
+    draws (:data:`STUDY`) and writes ``claims.csv`` (the verdicts),
+    ``replicates.csv`` (every statistic of every replicate, both conditions,
+    as shown) and ``monte_carlo.csv`` (the check of :func:`monte_carlo_table`)
+    into ``figures/``. ``--study`` (``make study``, about two minutes on two
+    cores) runs the replicates themselves and writes the committed files, and
+    ``--robustness`` (``make robustness``) the stress test's and the draws
+    only: they are apart from ``make figures``, as the calibration sweep is
+    (``make calibration``), for the build's time budget. ``make test`` re-runs
+    replicate 0 of each condition and data set and a Monte Carlo draw and
+    fails, naming the target, when a committed value is stale
+    (``tests/test_claims.py``).
     """
     import argparse
     import time
@@ -615,6 +622,8 @@ def main(argv=None):
     parser.add_argument("--replicates", type=int, default=None,
                         help=f"replicates per condition (default {CONDITION_REPLICATES})")
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--study", action="store_true",
+                        help=f"run every replicate and the Monte Carlo draws, into {', '.join(STUDY)}")
     parser.add_argument("--robustness", action="store_true",
                         help=f"the stress test and the Monte Carlo draws only, into {' and '.join(ROBUSTNESS)}")
     parser.add_argument("--study-only", metavar="CSV", type=Path,
@@ -629,28 +638,30 @@ def main(argv=None):
         _io.write_csv(args.study_only, run(n_replicates=args.replicates, n_jobs=args.jobs, perturb=args.perturb,
                                            conditions=tuple(args.condition or CONDITIONS)))
         return 0
-    if args.robustness:
-        stress = ("stress test",)
-        jobs = [job for _, job in _study_jobs(names, args.replicates, stress)] + _monte_carlo_jobs(
+    if args.study or args.robustness:
+        conditions = CONDITIONS if args.study else ("stress test",)
+        jobs = [job for _, job in _study_jobs(names, args.replicates, conditions)] + _monte_carlo_jobs(
             names, 0, MONTE_CARLO_DRAWS)
         done = {_job_key(job): stats for job, stats in _run_jobs(jobs, args.jobs)}
-        table = run(n_replicates=args.replicates, done=done, conditions=stress)
         # Every bit (read back exactly), so that the verdicts and the Monte Carlo table made from them are
         # the ones made from the values in memory.
-        _io.write_csv(paths.FIGURES / ROBUSTNESS[0], table, float_format="%.17g")
+        tables = {condition: run(n_replicates=args.replicates, done=done, conditions=(condition,))
+                  for condition in conditions}
+        if args.study:
+            _io.write_csv(paths.FIGURES / STUDY[0], tables["calibrated"], float_format="%.17g")
+        _io.write_csv(paths.FIGURES / ROBUSTNESS[0], tables["stress test"], float_format="%.17g")
         _io.write_csv(paths.FIGURES / ROBUSTNESS[1], monte_carlo_draws(done=done), float_format="%.17g")
-        print(f"robustness: stress-test replicates of each data set {table.replicate.nunique()} and "
+        n = {condition: table.replicate.nunique() for condition, table in tables.items()}
+        print(f"{'study' if args.study else 'robustness'}: replicates of each data set {n} and "
               f"{MONTE_CARLO_DRAWS} Monte Carlo draws in {time.perf_counter() - t0:.0f} s")
         return 0
-    calibrated = run(n_replicates=args.replicates, n_jobs=args.jobs, conditions=("calibrated",))
-    stress, draws = read_robustness()
+    calibrated, stress, draws = read_study()
     per_replicate = pd.concat([calibrated, stress], ignore_index=True)
     _io.write_csv(paths.FIGURES / "replicates.csv", per_replicate)
     _io.write_csv(paths.FIGURES / "claims.csv", summarise(per_replicate))
     _io.write_csv(paths.FIGURES / "monte_carlo.csv", monte_carlo_table(per_replicate, draws))
     n = per_replicate.groupby("condition").replicate.nunique().to_dict()
-    print(f"claims: replicates of each data set {n} in {time.perf_counter() - t0:.0f} s "
-          f"(the stress test's read from {ROBUSTNESS[0]})")
+    print(f"claims: replicates of each data set {n} (read from {', '.join(STUDY)})")
     return 0
 
 
