@@ -1,9 +1,12 @@
 """Build timings (`make bench`): every notebook alone, a full rebuild, a rebuild with nothing to do, make test.
 
 Each notebook is executed on its own (one after another, into a scratch copy,
-its figures into a scratch folder), as a student rerunning a chapter would:
-the classroom target is 30 s; then ``python -m vlmm.study.claims`` alone (into the
-scratch folder), ``make calibration``'s and ``make robustness``'s scripts alone. (Its prototypes may come from the cache of
+its figures into a scratch folder), as a student rerunning a chapter would, by
+the executor ``make figures`` uses (``tools/execute.py``: a kernel started and
+every cell run; until this release the timing went through ``jupyter nbconvert``,
+whose command line alone takes 2.7 s more per notebook on this machine):
+the classroom target is 30 s; then ``make study``'s and ``make calibration``'s scripts alone (into the
+scratch folder). (Its prototypes may come from the cache of
 ``experiments.prototypes_for``, as they would for the student.) Then, in this tree, ``touch`` the library so
 ``make figures`` redoes everything (target 180 s, the verdicts issue's budget), ``make figures`` again
 (nothing to do; target 3 s) and ``make test`` with .venv present (target
@@ -53,23 +56,18 @@ def git_status():
 def main():
     notebooks = sorted((ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb"))
     solutions = sorted((ROOT / "notebooks" / "solutions").glob("*.ipynb"))
-    jupyter = str(ROOT / ".venv" / "bin" / "jupyter")
+    python = str(ROOT / ".venv" / "bin" / "python")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(ENV, VLMM_FIGURES=str(Path(tmp) / "figures"))
         for nb in notebooks + solutions:
-            t = timed([jupyter, "nbconvert", "--to", "notebook", "--execute", "--log-level=WARN",
-                       "--ExecutePreprocessor.record_timing=False", "--ExecutePreprocessor.store_widget_state=False",
-                       "--output-dir", tmp, str(nb)], env=env)
+            t = timed([python, str(ROOT / "tools" / "execute.py"), "--output", tmp, str(nb)], env=env)
             rows.append((nb.relative_to(ROOT).as_posix(), t))
             print(f"{rows[-1][0]}: {t:.1f} s", flush=True)
-        t_claims = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.study.claims"], env=env)
-        print(f"python -m vlmm.study.claims: {t_claims:.1f} s", flush=True)
-        t_calibration = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.study.calibration"], env=env)
+        t_study = timed([python, "-m", "vlmm.study.claims", "--study"], env=env)
+        print(f"python -m vlmm.study.claims --study: {t_study:.1f} s", flush=True)
+        t_calibration = timed([python, "-m", "vlmm.study.calibration"], env=env)
         print(f"python -m vlmm.study.calibration: {t_calibration:.1f} s", flush=True)
-        t_robustness = timed([str(ROOT / ".venv" / "bin" / "python"), "-m", "vlmm.study.claims", "--robustness"],
-                             env=env)
-        print(f"python -m vlmm.study.claims --robustness: {t_robustness:.1f} s", flush=True)
     # The notebook table first, and into the READMEs, so that the `make test` below checks them in sync.
     today = datetime.date.today().isoformat()
     table = ["| notebook | run time alone (s) | under 30 s |", "|---|---|---|"]
@@ -97,16 +95,14 @@ def main():
     lines = [f"Measured on {today} on this project's 2-core machine by `make bench` "
              "(`bench/bench_build.py`); compare within one run.", "",
              "| command | what it does | time | target |", "|---|---|---|---|",
-             f"| `touch vlmm/**/*.py && make figures` | regenerate every chapter, the replicate study and "
+             f"| `touch vlmm/**/*.py && make figures` | regenerate every chapter, the study's verdicts and "
              f"every figure ({os.cpu_count()} jobs at a time; no cached prototypes or performers, as a fresh "
              f"clone) | {t_full:.0f} s | {FIGURES_BUDGET} s |",
              f"| then `make solutions` | re-run the worked solutions (no figures; `make` does both) "
              f"| {t_solutions:.0f} s | – |",
-             f"| `python -m vlmm.study.claims` | the replicate study's calibrated condition alone "
-             f"({os.cpu_count()} processes; part of `make figures`, which reads the stress test's replicates and "
-             f"the Monte Carlo draws from their committed CSVs) | {t_claims:.0f} s | – |",
-             f"| `make robustness` | the stress test's replicates and the Monte Carlo draws "
-             f"({os.cpu_count()} processes; its own target, as the calibration sweep) | {t_robustness:.0f} s | – |",
+             f"| `make study` | the replicate study: every replicate of both conditions and the Monte Carlo "
+             f"draws ({os.cpu_count()} processes; its own target, as the calibration sweep; `make figures` "
+             f"makes the verdicts from its committed CSVs) | {t_study:.0f} s | – |",
              f"| `make calibration` | the calibration sweep ({os.cpu_count()} processes; its own target, not "
              f"part of `make figures`, which reads its committed CSVs) | {t_calibration:.0f} s | – |",
              f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",

@@ -34,3 +34,21 @@ def test_stored_notebooks_are_coalesced(path):
     text = path.read_text()
     nb = coalesce_streams(nbformat.reads(text, as_version=4))
     assert nbformat.writes(nb) + "\n" == text, f"{path.name}: re-execute it with tools/execute.py"
+
+
+def test_output_folder_leaves_the_notebook_and_runs_in_its_folder(tmp_path):
+    """``--output DIR`` (``make bench``'s chapter timings): the executed copy goes to DIR, the notebook is left
+    as it was, and the kernel still starts in the notebook's own folder."""
+    from tools.execute import execute
+    here, out = tmp_path / "here", tmp_path / "out"
+    here.mkdir(), out.mkdir()
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell("import os; print(os.path.basename(os.getcwd()))")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    path = here / "a.ipynb"
+    nbformat.write(nb, path)
+    before = path.read_bytes()
+    execute(path, output=out)
+    assert path.read_bytes() == before
+    ran = nbformat.read(out / "a.ipynb", as_version=4)
+    assert ran.cells[0].outputs[0].text == "here\n"

@@ -1,4 +1,4 @@
-"""Execute notebooks top to bottom in place, atomically: ``python tools/execute.py NOTEBOOK...``.
+"""Execute notebooks top to bottom in place, atomically: ``python tools/execute.py [--output DIR] NOTEBOOK...``.
 
 What ``jupyter nbconvert --to notebook --execute --inplace`` does, with the
 options the stored outputs need (no per-cell timestamps, no widget state),
@@ -44,24 +44,30 @@ def coalesce_streams(nb):
     return nb
 
 
-def execute(path, timeout=600):
+def execute(path, timeout=600, output=None):
+    """Execute the notebook at ``path`` (its folder the kernel's working directory) and write it back, or into
+    the folder ``output`` (``make bench`` times chapters so, leaving the tree as it was)."""
     path = Path(path)
+    target = path if output is None else Path(output) / path.name
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=timeout, kernel_name="python3", record_timing=False, store_widget_state=False,
                    resources={"metadata": {"path": str(path.parent)}}).execute()
     coalesce_streams(nb)
     # Atomic, as vlmm._io writes (not imported here: this process stays light).
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".ipynb")
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{path.name}.", suffix=".ipynb")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(nbformat.writes(nb) + "\n")
         os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
 
 
 if __name__ == "__main__":
-    for name in sys.argv[1:]:
-        execute(name)
+    args, output = sys.argv[1:], None
+    if args[:1] == ["--output"]:
+        output, args = args[1], args[2:]
+    for name in args:
+        execute(name, output=output)
