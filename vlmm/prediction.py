@@ -271,13 +271,15 @@ def _hermite_kernel(C, Cdot, frame, tokens, times, Cp, Vp, horizon, beyond_data,
                 t0 = times[c, s]
                 delta = max(times[c, s + 1] - t0, 1e-12)
                 dl = np.float32(delta)
-                q = tokens[c, s]
+                # The segment's two ends as rows, chosen before the loop over k: with the choice inside it
+                # the loop was not vectorised (the same operations, 1.9 times slower on the silhouettes).
+                if s == 0:
+                    P0, W0 = C[f], Cdot[f]
+                else:
+                    P0, W0 = Cp[tokens[c, s - 1]], Vp[tokens[c, s - 1]]
+                P1, W1 = Cp[tokens[c, s]], Vp[tokens[c, s]]
                 for k in range(d):
-                    if s == 0:
-                        c0, v0 = C[f, k], Cdot[f, k]
-                    else:
-                        c0, v0 = Cp[tokens[c, s - 1], k], Vp[tokens[c, s - 1], k]
-                    c1, v1 = Cp[q, k], Vp[q, k]
+                    c0, v0, c1, v1 = P0[k], W0[k], P1[k], W1[k]
                     a0[k] = c0
                     a1[k] = dl * v0
                     a2[k] = 3 * (c1 - c0) - dl * (2 * v0 + v1)
