@@ -81,11 +81,15 @@ def _weighted_sum(weights, terms):
 
     Elementwise IEEE products and sums, in an order that never changes, give
     the same bits on every CPU (no BLAS, no SIMD reduction, no fused
-    multiply-add).
+    multiply-add). Each product goes into one scratch array and is added in
+    place (the same operations as ``out = out + w * t``, without two fresh
+    arrays per term).
     """
     out = weights[..., 0] * terms[0]
+    product = np.empty_like(out)
     for k in range(1, len(terms)):
-        out = out + weights[..., k] * terms[k]
+        np.multiply(weights[..., k], terms[k], out=product)
+        out += product
     return out
 
 

@@ -11,6 +11,8 @@ objective, deterministic given the seed, and run on one thread so that it is
 the same whatever the machine's thread settings. On our data it reached a lower
 distortion than the hand-written k-means it replaced, in half the time.
 """
+import functools
+
 import numpy as np
 
 from ._base import Estimator
@@ -112,12 +114,11 @@ class Prototypes(Estimator):
         if X.shape[0] < self.n_prototypes:
             raise ValueError(f"{X.shape[0]} frames cannot make {self.n_prototypes} prototypes")
         from sklearn.cluster import KMeans
-        from threadpoolctl import threadpool_limits
 
         # tol=0: iterate until no frame changes prototype (a Lloyd fixed point). One thread: k-means sums
         # its centres per OpenMP thread, so with more the last bits depend on the thread count (make runs
         # with OMP_NUM_THREADS=1, a plain Jupyter kernel with every core); one costs about 10% on the markers.
-        with threadpool_limits(limits=1):
+        with _thread_pools().limit(limits=1):
             km = KMeans(self.n_prototypes, init="k-means++", n_init=self.n_init, max_iter=self.max_iter, tol=0.0,
                         random_state=int(rng.integers(2**31))).fit(X)
         self.vectors_, self.distortion_ = km.cluster_centers_.astype(float), float(km.inertia_)
@@ -317,6 +318,17 @@ def smallest_window(sequences, windows, n_prototypes, lam, rng=0, limit=0.03, st
             if stop:
                 break
     return pd.DataFrame(rows), chosen
+
+
+@functools.cache
+def _thread_pools():
+    """One threadpoolctl controller for the process, made once sklearn's k-means (and with it its OpenMP
+    runtime and scipy's and numpy's BLAS) is loaded. ``threadpool_limits`` makes a new one every time, listing
+    every library the process has loaded: 8 ms per fit in a notebook that has loaded VTK and OpenCV, a second
+    of notebook 09's grid of 120 fits. (scikit-learn keeps one controller for the same reason.)"""
+    from sklearn.cluster import KMeans  # noqa: F401
+    from threadpoolctl import ThreadpoolController
+    return ThreadpoolController()
 
 
 def nearest(X, Y, half_norms=None):
