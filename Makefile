@@ -195,17 +195,21 @@ figures: $(FIGURES) $(READMES)
 	library or the data; \`make solutions\` re-runs them (\`make test\` checks their stored outputs)."
 
 # ---- tests --------------------------------------------------------------------
-# Unit, property and doctest tests, then strict nbval over every notebook and
-# solution, both spread over the cores (pytest-xdist; --dist loadscope keeps a
-# notebook's cells together in one worker). nbval writes the figures it
-# regenerates to .tmp/figures (never over the committed ones); the last step
-# compares them with the committed figures and CSVs.
+# Unit, property and doctest tests and strict nbval over every notebook and solution, in one pytest session
+# spread over the cores (pytest-xdist; --dist loadscope keeps a notebook's cells together in one worker), the
+# longest chapters first (bench/notebook_timings.md) and in the order given, so that the workers finish
+# together: two sessions one after the other left a core idle at the end of each. nbval writes the figures it
+# regenerates to .tmp/figures (never over the committed ones); the last step compares them with the committed
+# figures and CSVs.
 REGEN := $(CURDIR)/.tmp/figures
 PARALLEL := -n $(NPROC) --dist loadscope
+LONGEST := 09 06 10 08 11
+ORDERED := $(foreach n,$(LONGEST),$(filter notebooks/$(n)-%,$(NOTEBOOKS))) \
+	$(filter-out $(foreach n,$(LONGEST),notebooks/$(n)-%),$(NOTEBOOKS)) $(SOLUTIONS)
 test: $(STAMP) $(REAL)
-	$(BIN)/python -m pytest $(PARALLEL) tests vlmm --doctest-modules
 	rm -rf $(REGEN) && mkdir -p $(REGEN)
-	VLMM_FIGURES=$(REGEN) $(NBVAL) $(PARALLEL) $(NOTEBOOKS) $(SOLUTIONS)
+	VLMM_FIGURES=$(REGEN) $(BIN)/python -m pytest --nbval --nbval-current-env --nbval-sanitize-with \
+		notebooks/sanitize.cfg $(PARALLEL) --no-loadscope-reorder $(ORDERED) tests vlmm --doctest-modules
 	VLMM_REGENERATED=$(REGEN) $(BIN)/python -m pytest tests/test_reproducible.py -k regenerated
 
 unit: $(STAMP)
