@@ -454,3 +454,25 @@ def test_pipeline_refuses_bad_input(rng):
         Prototypes(50, lam=1.0).fit(C)
     with pytest.raises(ValueError, match="n_prototypes and lam"):
         PrototypeVLMM(max_memory=3).fit(C)
+
+
+def test_repeated_continuations_are_computed_once_and_alike():
+    """chain_errors and predicted_frames run the kernel once per distinct chain (continuations of a model that
+    hardly branches repeat each other): every chain's rows are those it gets computed on its own, bit for bit,
+    whether it repeats another chain in full, only up to the horizon (different beyond it) or not at all."""
+    rng = np.random.default_rng(11)
+    C, Cdot = rng.random((120, 6)), rng.normal(size=(120, 6))
+    Cp, Vp = rng.random((9, 6)), rng.normal(size=(9, 6))
+    tokens = rng.integers(0, 9, size=(40, 10))
+    times = np.hstack([np.zeros((40, 1)), np.cumsum(rng.uniform(1, 6, size=(40, 10)), axis=1)])
+    frame = rng.integers(0, 90, 40)
+    pick = rng.integers(0, 40, 200)   # 200 chains drawn from 40: most repeat another
+    frame, tokens, times = frame[pick], tokens[pick], times[pick]
+    tokens[::7, -1] = (tokens[::7, -1] + 1) % 9   # the same up to the horizon, not beyond it
+    times[::5] += 1e-9                             # nearly the same: distinct
+    cont = Continuations(frame, Cdot, tokens, times)
+    err, pred = chain_errors(C, cont, Cp, Vp, 25), predicted_frames(C, cont, Cp, Vp, 25, beyond_data=False)
+    for c in range(200):
+        one = Continuations(frame[c:c + 1], Cdot, tokens[c:c + 1], times[c:c + 1])
+        assert np.array_equal(err[c], chain_errors(C, one, Cp, Vp, 25)[0], equal_nan=True)
+        assert np.array_equal(pred[c], predicted_frames(C, one, Cp, Vp, 25, beyond_data=False)[0], equal_nan=True)

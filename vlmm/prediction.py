@@ -40,6 +40,7 @@ import numba
 import numpy as np
 from scipy.spatial.distance import cdist
 
+from . import _rows
 from ._checks import check_array, check_int, check_mode, check_rng
 from .configuration import online_derivative
 from .interpolation import MAX_INTERVAL, MIN_INTERVAL
@@ -317,6 +318,41 @@ def _kernel_inputs(C, cont, Cp, Vp):
             np.ascontiguousarray(cont.times, np.float64), padded(Cp), padded(Vp))
 
 
+def _distinct_chains(frame, tokens, times, horizon):
+    """The chains that are the same up to T = ``horizon``, found once: (``rep``, ``inverse``) of
+    :func:`vlmm._rows.distinct`.
+
+    A chain's curve and error up to the horizon depend on its frame, the
+    tokens and knot times of the segments it reaches by then, and its last
+    knot time (when it ends): chain c computes exactly as chain
+    ``rep[inverse[c]]``. Continuations drawn from a model that hardly branches
+    repeat each other (the structured model's 50 continuations of a frame
+    were 20 to 30 times the same on notebook 06's data), so the kernel runs
+    once per distinct chain.
+    """
+    n, S = tokens.shape
+    if n == 0:
+        return np.arange(0), np.arange(0)
+    reached = times >= horizon
+    # The segments a chain can reach by T = horizon: up to the first knot at or beyond it (every one if none).
+    width = int(np.where(reached.any(axis=1), reached.argmax(axis=1), S).max())
+    return _rows.distinct([frame, times[:, S], tokens[:, :min(width, S)], times[:, :min(width + 1, S + 1)]])
+
+
+def _kernel(C, cont, Cp, Vp, horizon, beyond_data, predicted):
+    """:func:`_hermite_kernel` once per distinct chain (:func:`_distinct_chains`), every chain's rows returned."""
+    C32, Cdot32, frame, tokens, times, Cp32, Vp32 = _kernel_inputs(C, cont, Cp, Vp)
+    rep, inverse = _distinct_chains(frame, tokens, times, horizon)
+    args = (C32, Cdot32, frame[rep], tokens[rep], times[rep], Cp32, Vp32, horizon, beyond_data)
+    if predicted:
+        out = np.empty((rep.size, horizon, C.shape[1]), np.float32)
+        _hermite_kernel(*args, np.empty((0, 0), np.float32), out)
+    else:
+        out = np.empty((rep.size, horizon), np.float32)
+        _hermite_kernel(*args, out, np.empty((0, 0, 0), np.float32))
+    return out[inverse]
+
+
 def chain_errors(C, cont, Cp, Vp, horizon):
     """||C^j_{t+T} - C*_{t+T}|| of every continuation (:class:`Continuations`) against C.
 
@@ -327,9 +363,7 @@ def chain_errors(C, cont, Cp, Vp, horizon):
     ndarray, shape (n_chains, horizon)
         NaN where a chain has no prediction or C has no ground truth at t + T.
     """
-    out = np.empty((cont.frame.size, horizon), np.float32)
-    _hermite_kernel(*_kernel_inputs(C, cont, Cp, Vp), horizon, False, out, np.empty((0, 0, 0), np.float32))
-    return out
+    return _kernel(C, cont, Cp, Vp, horizon, False, predicted=False)
 
 
 def predicted_frames(C, cont, Cp, Vp, horizon, beyond_data=True):
@@ -338,9 +372,7 @@ def predicted_frames(C, cont, Cp, Vp, horizon, beyond_data=True):
     NaN where a chain has no prediction (and, unless ``beyond_data``, where
     the sequence has no ground truth).
     """
-    out = np.empty((cont.frame.size, horizon, C.shape[1]), np.float32)
-    _hermite_kernel(*_kernel_inputs(C, cont, Cp, Vp), horizon, beyond_data, np.empty((0, 0), np.float32), out)
-    return out.astype(float)
+    return _kernel(C, cont, Cp, Vp, horizon, beyond_data, predicted=True).astype(float)
 
 
 def as_sequences(sequences, name="sequences"):

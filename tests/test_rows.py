@@ -1,0 +1,47 @@
+"""vlmm._rows: the distinct rows of a table, by a hash and an exact check."""
+import numpy as np
+import pytest
+
+from vlmm import _rows
+
+
+def _check(blocks, rep, inverse):
+    n = len(blocks[0])
+    assert inverse.shape == (n,) and set(inverse) == set(range(rep.size))
+    for b in blocks:
+        b = np.asarray(b).reshape(n, -1)
+        assert np.array_equal(b, b[rep[inverse]])          # every row is its representative
+    rows = {tuple(np.concatenate([np.asarray(b).reshape(n, -1)[i].view(np.uint64) for b in blocks])) for i in rep}
+    return rows
+
+
+def test_equal_rows_share_one_representative():
+    rng = np.random.default_rng(3)
+    ints = rng.integers(0, 3, size=(500, 4))
+    floats = rng.integers(0, 2, size=500) * 0.5
+    rep, inverse = _rows.distinct([ints, floats])
+    distinct = {tuple(r) + (f,) for r, f in zip(ints.tolist(), floats.tolist())}
+    assert rep.size == len(distinct)
+    _check([ints, floats], rep, inverse)
+
+
+@pytest.mark.parametrize("hash", [lambda blocks: np.zeros(blocks[0].shape[0], np.uint64),
+                                  lambda blocks: np.arange(blocks[0].shape[0], dtype=np.uint64) % 3])
+def test_a_colliding_hash_never_merges_different_rows(hash):
+    """With every row (or every third) given the same hash, rows that differ still get representatives of their
+    own: correct, only slower."""
+    rng = np.random.default_rng(4)
+    ints = rng.integers(0, 2, size=(60, 3))
+    rep, inverse = _rows.distinct([ints], hash=hash)
+    _check([ints], rep, inverse)
+
+
+def test_floats_are_compared_by_their_bits():
+    """0.0 and -0.0 are equal numbers with different bits: two rows (the caller's results can only be the same)."""
+    rep, inverse = _rows.distinct([np.array([0.0, -0.0, 0.0])])
+    assert rep.size == 2 and inverse[0] == inverse[2] != inverse[1]
+
+
+def test_no_rows():
+    rep, inverse = _rows.distinct([np.empty((0, 3), np.int64)])
+    assert rep.size == inverse.size == 0
