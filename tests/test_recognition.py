@@ -510,3 +510,19 @@ def test_task_verdicts_follow_the_rules():
         comparison.recognition_task_verdicts(pd.DataFrame(dict(task=["x"])))
     with pytest.raises(ValueError, match="needs one row"):
         comparison.recognition_task_verdicts(_task_table().query("method != '1-NN Euclidean'"))
+
+
+def test_shared_representations_score_as_each_model_alone(toy):
+    """log_likelihoods computes a segment's prototype sequence once for VLMMs on the same prototypes and its
+    features once for HMMs on the same Features: exactly each model's own log_likelihood, model by model; a
+    model on prototypes of its own, and any other model, is scored on its own."""
+    train, test, protos, mm = toy
+    features = recognition.Features(protos, n_components=2).fit(train)
+    hmm = recognition.MovementModels(lambda label: recognition.GaussianHMMModel(2, features)).fit(train)
+    other = Prototypes(12, lam=2.0, window=5, rng=1).fit(train)
+    mixed = recognition.MovementModels(
+        lambda label: PrototypeVLMM(prototypes=protos if label == "X" else other, max_memory=2)).fit(train)
+    C = test[0].C[40:160]
+    for models in (mm, hmm, mixed):
+        want = [recognition.log_likelihood(models.models_[label], C) for label in models.movements_]
+        assert models.log_likelihoods(C).tolist() == want

@@ -326,9 +326,30 @@ class MovementModels:
             raise not_fitted("these MovementModels are not fitted yet: call fit(sequences) first")
 
     def log_likelihoods(self, C):
-        """:func:`log_likelihood` of C under every movement's model, shape (n_movements,)."""
+        """:func:`log_likelihood` of C under every movement's model, shape (n_movements,).
+
+        Models that see C alike (VLMMs on the same prototypes, HMMs on the same
+        :class:`Features`: as :meth:`fit` makes them from one ``make``) share
+        one prototype sequence or one feature transform of C, computed once:
+        the same numbers as :func:`log_likelihood` model by model.
+        """
         self._check_fitted()
-        return np.array([log_likelihood(self.models_[label], C) for label in self.movements_])
+        seen, out = {}, []
+        for label in self.movements_:
+            m = self.models_[label]
+            if isinstance(m, PrototypeVLMM):
+                key = ("tokens", id(m.prototypes_))
+                if key not in seen:
+                    seen[key] = m.prototype_sequence(C)[0]
+                out.append(float(token_log_probs(m.vlmm_, seen[key]).mean()))
+            elif isinstance(m, GaussianHMMModel):
+                key = ("features", id(m.features))
+                if key not in seen:
+                    seen[key] = m.features.transform(C)
+                out.append(float(m.hmm_.score(seen[key])) / len(seen[key]))
+            else:
+                out.append(log_likelihood(m, C))
+        return np.array(out)
 
     def classify(self, segments_C):
         """The most likely movement of each segment (a list of (n_frames, d) arrays), as an array of str."""
