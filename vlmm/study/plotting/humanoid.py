@@ -133,7 +133,9 @@ class _Scene:
         p.camera_position = s.camera
         p.camera.view_angle = 26.0
 
-    def pose(self, X):
+    def pose(self, X, render=True):
+        """Move the figure to pose X and render it (``render=False``: leave that to the caller, as
+        ``write_frame`` renders the frame it writes)."""
         s = self.skeleton
         P = s.points(X)
         for mesh in self.bones:
@@ -144,7 +146,8 @@ class _Scene:
         # Object-centred data put the pelvis at the origin: the floor goes under the feet.
         floor = float(P[[s.index(m) for m in s.feet], 2].min()) - 0.07
         self.floor.points = self.floor_template.points + np.array([0.0, 0.0, floor])
-        self.plotter.render()
+        if render:
+            self.plotter.render()
 
 
 def render(poses, window_size=(260, 340), skeleton=HUMANOID):
@@ -181,7 +184,9 @@ def animate(poses, path, fps=25, window_size=(260, 340), skeleton=HUMANOID):
         scene = _Scene(window_size, skeleton)
         scene.plotter.open_gif(str(tmp), fps=fps)
         for X in poses:
-            scene.pose(X)
+            # write_frame renders the frame itself: a second render of the same scene gave the same GIF, bit for
+            # bit, in twice the time.
+            scene.pose(X, render=False)
             scene.plotter.write_frame()
         scene.plotter.close()
     return path
