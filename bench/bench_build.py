@@ -49,6 +49,31 @@ def timed(cmd, **kwargs):
     return seconds
 
 
+# A fixed one-core workload (numpy sorting and exponentials, a Python loop), timed before and after the build
+# timings: this machine's speed drifts (the same chapter took from 19 s to 34 s within an hour on 2026-12-17),
+# so a reader can see how fast it was while the numbers below were taken.
+REFERENCE = """
+import time
+import numpy as np
+x = np.random.default_rng(0).random(2_000_000)
+t0 = time.perf_counter()
+for _ in range(5):
+    np.sort(x)
+    float(np.exp(x).sum())
+s = 0
+for i in range(2_000_000):
+    s += i * i
+print(time.perf_counter() - t0)
+"""
+
+
+def speed_reference(python, env, repeats=3):
+    """Median seconds of :data:`REFERENCE` over ``repeats`` fresh processes."""
+    runs = sorted(float(subprocess.run([python, "-c", REFERENCE], capture_output=True, text=True, env=env,
+                                       check=True).stdout) for _ in range(repeats))
+    return runs[len(runs) // 2]
+
+
 def git_status():
     return subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, capture_output=True, text=True).stdout
 
@@ -58,6 +83,8 @@ def main():
     solutions = sorted((ROOT / "notebooks" / "solutions").glob("*.ipynb"))
     python = str(ROOT / ".venv" / "bin" / "python")
     rows = []
+    reference_before = speed_reference(python, ENV)
+    print(f"speed reference: {reference_before:.2f} s", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(ENV, VLMM_FIGURES=str(Path(tmp) / "figures"))
         for nb in notebooks + solutions:
@@ -91,6 +118,7 @@ def main():
     t_noop = timed(make + ["figures"], env=ENV)
     t_test = timed(make + ["test"], env=ENV)
     changed = sorted(set(after.splitlines()) - set(before.splitlines()))
+    reference_after = speed_reference(python, ENV)
 
     lines = [f"Measured on {today} on this project's 2-core machine by `make bench` "
              "(`bench/bench_build.py`); compare within one run.", "",
@@ -107,7 +135,10 @@ def main():
              f"part of `make figures`, which reads its committed CSVs) | {t_calibration:.0f} s | – |",
              f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",
              f"| `make test` | unit, property and doctest tests, strict nbval over every notebook and "
-             f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |", "",
+             f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |",
+             f"| speed reference | a fixed one-core workload (`bench/bench_build.py`), median of 3 runs, before the "
+             f"chapters and after `make test`: how fast this machine was meanwhile (its speed drifts) "
+             f"| {reference_before:.2f} s, {reference_after:.2f} s | – |", "",
              ("After the full `make figures`, `git status` was unchanged: every regenerated notebook, figure "
               "and CSV was byte-identical to the one in the tree." if not changed else
               "After the full `make figures`, these files differed from the tree: "
