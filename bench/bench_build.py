@@ -102,7 +102,7 @@ def main():
     table += [f"| all, one after another | {sum(t for _, t in rows):.0f} | – |"]
     _io.write_text(HERE / "notebook_timings.md",
                    f"Measured on {today} by `make bench`: each notebook executed alone, top to bottom, on this "
-                   "project's 2-core machine.\n\n" + "\n".join(table) + "\n")
+                   f"project's 2-core machine (speed reference {reference_before:.2f} s: see bench/timings.md).\n\n" + "\n".join(table) + "\n")
     timed(["make", "--no-print-directory", "readme"], env=ENV)
     before = git_status()
     make = ["make", "--no-print-directory"]
