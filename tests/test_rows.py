@@ -25,8 +25,8 @@ def test_equal_rows_share_one_representative():
     _check([ints, floats], rep, inverse)
 
 
-@pytest.mark.parametrize("hash", [lambda blocks: np.zeros(blocks[0].shape[0], np.uint64),
-                                  lambda blocks: np.arange(blocks[0].shape[0], dtype=np.uint64) % 3])
+@pytest.mark.parametrize("hash", [lambda blocks: np.zeros(blocks[0][0].shape[0], np.uint64),
+                                  lambda blocks: np.arange(blocks[0][0].shape[0], dtype=np.uint64) % 3])
 def test_a_colliding_hash_never_merges_different_rows(hash):
     """With every row (or every third) given the same hash, rows that differ still get representatives of their
     own: correct, only slower."""
@@ -45,3 +45,11 @@ def test_floats_are_compared_by_their_bits():
 def test_no_rows():
     rep, inverse = _rows.distinct([np.empty((0, 3), np.int64)])
     assert rep.size == inverse.size == 0
+
+
+def test_only_the_leading_columns_of_a_block_count():
+    """(array, n): rows that differ only after the first n columns are the same row."""
+    a = np.array([[1, 2, 9], [1, 2, 8], [1, 3, 8]])
+    rep, inverse = _rows.distinct([(a, 2)])
+    assert rep.size == 2 and inverse[0] == inverse[1] != inverse[2]
+    _check([a[:, :2]], rep, inverse)

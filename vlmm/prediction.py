@@ -163,10 +163,17 @@ def knot_times(first_delta, tokens, between, pad=None):
     ``pad`` (n_chains, S) marks padding tokens (repeats of a chain's last
     token that only make the array rectangular): they take no time.
     """
-    delta = np.column_stack([first_delta, between[tokens[:, :-1], tokens[:, 1:]]])
+    n, S = tokens.shape
+    delta = np.empty((n, S))
+    delta[:, 0] = first_delta
+    delta[:, 1:] = between[tokens[:, :-1], tokens[:, 1:]]
     if pad is not None:
         delta[pad] = 0.0
-    return np.column_stack([np.zeros(tokens.shape[0]), np.cumsum(delta, axis=1)])
+    # Summed along each row in place of two column_stack copies: the same running sums.
+    out = np.empty((n, S + 1))
+    out[:, 0] = 0.0
+    np.cumsum(delta, axis=1, out=out[:, 1:])
+    return out
 
 
 def append_tokens(tokens, times, length, new, new_length, between):
@@ -336,7 +343,7 @@ def _distinct_chains(frame, tokens, times, horizon):
     reached = times >= horizon
     # The segments a chain can reach by T = horizon: up to the first knot at or beyond it (every one if none).
     width = int(np.where(reached.any(axis=1), reached.argmax(axis=1), S).max())
-    return _rows.distinct([frame, times[:, S], tokens[:, :min(width, S)], times[:, :min(width + 1, S + 1)]])
+    return _rows.distinct([frame, times[:, S], (tokens, min(width, S)), (times, min(width + 1, S + 1))])
 
 
 def _kernel(C, cont, Cp, Vp, horizon, beyond_data, predicted):
