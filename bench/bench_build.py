@@ -49,19 +49,20 @@ def timed(cmd, **kwargs):
     return seconds
 
 
-# A fixed one-core workload (numpy sorting and exponentials, a Python loop), timed before and after the build
-# timings: this machine's speed drifts (the same chapter took from 19 s to 34 s within an hour on 2026-12-17),
-# so a reader can see how fast it was while the numbers below were taken.
+# A fixed one-core workload like the chapters' (prototypes fitted to the committed markers data, a VLMM, its
+# Monte Carlo prediction error, and a Python loop), timed before and after the build timings: this machine's
+# speed drifts (the same chapter took from 19 s to 34 s within an hour on 2026-12-17), so a reader can see how
+# fast it was while the numbers below were taken.
 REFERENCE = """
 import time
-import numpy as np
-x = np.random.default_rng(0).random(2_000_000)
+from vlmm import PrototypeVLMM, predictor_error
+from vlmm.study import datasets
+ds = datasets.load("markers")
 t0 = time.perf_counter()
-for _ in range(5):
-    np.sort(x)
-    float(np.exp(x).sum())
+model = PrototypeVLMM(n_prototypes=40, lam=1.0, window=5, max_memory=5, rng=0, n_init=1).fit(ds.train)
+predictor_error(model, ds.test[:1], horizon=50, n_samples=5, every=6, rng=0, progress=False)
 s = 0
-for i in range(2_000_000):
+for i in range(1_000_000):
     s += i * i
 print(time.perf_counter() - t0)
 """
@@ -136,7 +137,7 @@ def main():
              f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",
              f"| `make test` | unit, property and doctest tests, strict nbval over every notebook and "
              f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |",
-             f"| speed reference | a fixed one-core workload (`bench/bench_build.py`), median of 3 runs, before the "
+             f"| speed reference | a fixed one-core workload like a chapter's (`bench/bench_build.py`), median of 3 runs, before the "
              f"chapters and after `make test`: how fast this machine was meanwhile (its speed drifts) "
              f"| {reference_before:.2f} s, {reference_after:.2f} s | – |", "",
              ("After the full `make figures`, `git status` was unchanged: every regenerated notebook, figure "
