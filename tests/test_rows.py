@@ -53,3 +53,23 @@ def test_only_the_leading_columns_of_a_block_count():
     rep, inverse = _rows.distinct([(a, 2)])
     assert rep.size == 2 and inverse[0] == inverse[1] != inverse[2]
     _check([a[:, :2]], rep, inverse)
+
+
+def test_the_compiled_loops_are_their_python_source():
+    """hash_into and same_into as numba compiles them and as written (their .py_func, which line coverage sees)."""
+    rng = np.random.default_rng(6)
+    rows = rng.integers(0, 3, size=(50, 4)).astype(np.uint64)
+    for fn in (_rows.hash_into, _rows.hash_into.py_func):
+        h = np.zeros(50, np.uint64)
+        with np.errstate(over="ignore"):
+            fn(h, rows, 3)
+        if fn is _rows.hash_into:
+            compiled = h
+    assert np.array_equal(compiled, h)
+    r = rng.integers(0, 50, 50)
+    got = []
+    for fn in (_rows.same_into, _rows.same_into.py_func):
+        same = np.ones(50, bool)
+        fn(same, rows, 3, r)
+        got.append(same)
+    assert np.array_equal(*got) and np.array_equal(got[0], (rows[:, :3] == rows[r, :3]).all(axis=1))

@@ -17,7 +17,7 @@ def _as_bits(block):
 
 
 @numba.njit(cache=True)
-def _hash_into(h, rows, n):
+def hash_into(h, rows, n):
     """Fold the first ``n`` columns of each row of ``rows`` into ``h`` (FNV-style multiply and shift)."""
     for i in range(rows.shape[0]):
         x = h[i]
@@ -28,7 +28,7 @@ def _hash_into(h, rows, n):
 
 
 @numba.njit(cache=True)
-def _same_into(same, rows, n, r):
+def same_into(same, rows, n, r):
     """``same[i] &= rows[i, :n] == rows[r[i], :n]``, element by element."""
     for i in range(rows.shape[0]):
         if same[i]:
@@ -43,7 +43,7 @@ def hash_rows(blocks):
     """A 64-bit hash of each row of ``blocks``: pairs (2-D unsigned 64-bit array, columns that count)."""
     h = np.zeros(blocks[0][0].shape[0], np.uint64)
     for b, n in blocks:
-        _hash_into(h, b, n)
+        hash_into(h, b, n)
     return h
 
 
@@ -72,7 +72,7 @@ def distinct(blocks, hash=hash_rows):
     r = rep[inverse]
     same = np.ones(n, bool)
     for b, m in blocks:
-        _same_into(same, b, m, r)
+        same_into(same, b, m, r)
     lost = np.flatnonzero(~same)
     if lost.size:
         inverse[lost] = rep.size + np.arange(lost.size)
