@@ -53,9 +53,9 @@ CALIBRATED := figures/calibration_levels.csv
 # leaves a half-written notebook).
 EXECUTED := .tmp/executed
 execute = $(BIN)/python tools/execute.py $(1)
+NBVAL_ARGS := --nbval --nbval-current-env --nbval-sanitize-with notebooks/sanitize.cfg
 # (Without hypothesis's plugin, which no notebook uses: importing it costs each pytest process about 1.3 s.)
-NBVAL := $(BIN)/python -m pytest --nbval --nbval-current-env -p no:hypothesispytest \
-	--nbval-sanitize-with notebooks/sanitize.cfg
+NBVAL := $(BIN)/python -m pytest $(NBVAL_ARGS) -p no:hypothesispytest
 
 .PHONY: all figures solutions data test unit nbval bench readme lab scrub clean venv portability \
 	portability-report fragility calibration study robustness
@@ -208,8 +208,8 @@ ORDERED := $(foreach n,$(LONGEST),$(filter notebooks/$(n)-%,$(NOTEBOOKS))) \
 	$(filter-out $(foreach n,$(LONGEST),notebooks/$(n)-%),$(NOTEBOOKS)) $(SOLUTIONS)
 test: $(STAMP) $(REAL)
 	rm -rf $(REGEN) && mkdir -p $(REGEN)
-	VLMM_FIGURES=$(REGEN) $(BIN)/python -m pytest --nbval --nbval-current-env --nbval-sanitize-with \
-		notebooks/sanitize.cfg $(PARALLEL) --no-loadscope-reorder $(ORDERED) tests vlmm --doctest-modules
+	VLMM_FIGURES=$(REGEN) $(BIN)/python -m pytest $(NBVAL_ARGS) $(PARALLEL) --no-loadscope-reorder $(ORDERED) \
+		tests vlmm --doctest-modules
 	VLMM_REGENERATED=$(REGEN) $(BIN)/python -m pytest tests/test_reproducible.py -k regenerated
 
 unit: $(STAMP)

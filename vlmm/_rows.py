@@ -1,4 +1,8 @@
-"""Rows that are the same, found once: a 64-bit hash of each row, then an exact check."""
+"""Rows that are the same, found once: a 64-bit hash of each row, then an exact check.
+
+``np.unique(..., axis=0)`` does the same by sorting whole rows: 0.4-0.6 s on the 40 000-64 000
+continuations (about 100 columns each) of one of notebook 06's runs, against about 0.03 s here.
+"""
 import numba
 import numpy as np
 

@@ -260,7 +260,9 @@ class GaussianHMMModel:
 
     def log_likelihood(self, C):
         """Mean log-likelihood per frame of C, shape (n_frames, d), in nats."""
-        X = self.features.transform(C)
+        return self._score(self.features.transform(C))
+
+    def _score(self, X):
         return float(self.hmm_.score(X)) / len(X)
 
 
@@ -271,8 +273,22 @@ def log_likelihood(model, C):
     token of C's prototype sequence; anything with a ``log_likelihood(C)``
     method (:class:`GaussianHMMModel`) gives its own.
     """
+    return _log_likelihood(model, C, {})
+
+
+def _log_likelihood(model, C, seen):
+    """:func:`log_likelihood`, with ``seen`` holding what models that see C alike share: C's prototype
+    sequence for VLMMs on the same prototypes, its features for HMMs on the same :class:`Features`."""
     if isinstance(model, PrototypeVLMM):
-        return float(token_log_probs(model.vlmm_, model.prototype_sequence(C)[0]).mean())
+        key = ("tokens", id(model.prototypes_))
+        if key not in seen:
+            seen[key] = model.prototype_sequence(C)[0]
+        return float(token_log_probs(model.vlmm_, seen[key]).mean())
+    if isinstance(model, GaussianHMMModel):
+        key = ("features", id(model.features))
+        if key not in seen:
+            seen[key] = model.features.transform(C)
+        return model._score(seen[key])
     if hasattr(model, "log_likelihood"):
         return model.log_likelihood(C)
     raise TypeError(f"cannot score with a {type(model).__name__}: give a PrototypeVLMM or a model with "
@@ -334,22 +350,8 @@ class MovementModels:
         the same numbers as :func:`log_likelihood` model by model.
         """
         self._check_fitted()
-        seen, out = {}, []
-        for label in self.movements_:
-            m = self.models_[label]
-            if isinstance(m, PrototypeVLMM):
-                key = ("tokens", id(m.prototypes_))
-                if key not in seen:
-                    seen[key] = m.prototype_sequence(C)[0]
-                out.append(float(token_log_probs(m.vlmm_, seen[key]).mean()))
-            elif isinstance(m, GaussianHMMModel):
-                key = ("features", id(m.features))
-                if key not in seen:
-                    seen[key] = m.features.transform(C)
-                out.append(float(m.hmm_.score(seen[key])) / len(seen[key]))
-            else:
-                out.append(log_likelihood(m, C))
-        return np.array(out)
+        seen = {}
+        return np.array([_log_likelihood(self.models_[label], C, seen) for label in self.movements_])
 
     def classify(self, segments_C):
         """The most likely movement of each segment (a list of (n_frames, d) arrays), as an array of str."""
