@@ -188,15 +188,18 @@ def test_the_committed_study_has_both_conditions(committed):
 
 
 def test_a_monte_carlo_draw_keeps_the_data_and_redraws_the_rest():
-    """``draw`` changes the Monte Carlo and the synthesis only: sizes agree, prediction ratios do not."""
-    v = datasets.calibrated_variability("markers")
-    # One continuation from every 15th frame is Monte Carlo enough to tell two draws apart (and half the cost).
-    cheap = dict(synthesis=False, n_samples=1, every=15)
-    a, b = claims.replicate("markers", 0, v, **cheap), claims.replicate("markers", 0, v, draw=0, **cheap)
-    sizes = [k for k in a if k.endswith(("n_states", "n_contexts", "n_leaves")) or k.startswith("keys/")]
-    assert sizes and all(a[k] == b[k] for k in sizes)
-    assert a["fig10_structured_vs_prototype/paper"] != b["fig10_structured_vs_prototype/paper"]
+    """``draw`` changes the Monte Carlo and the synthesis only: the committed draw 0 has replicate 0's sizes,
+    not its prediction ratios (both committed files are checked against fresh runs above)."""
+    draws = pd.read_csv(COMMITTED_FIGURES / "monte_carlo_draws.csv")
+    reps = pd.read_csv(COMMITTED_FIGURES / "calibrated_replicates.csv")
+    for name in datasets.NAMES:
+        b = draws[(draws.dataset == name) & (draws.draw == 0)].set_index("statistic")["value"]
+        a = reps[(reps.dataset == name) & (reps.replicate == 0)].set_index("statistic")["value"].loc[b.index]
+        sizes = [k for k in b.index if k.endswith(("n_states", "n_contexts", "n_leaves")) or k.startswith("keys/")]
+        assert sizes and (a[sizes] == b[sizes]).all()
+        assert a["fig4_vlmm5_vs_first_order/paper"] != b["fig4_vlmm5_vs_first_order/paper"]
     assert claims.replicate_seeds("markers", 0)[:2] == claims.replicate_seeds("markers", 0, draw=3)[:2]
+    assert claims.replicate_seeds("markers", 0)[2:] != claims.replicate_seeds("markers", 0, draw=3)[2:]
 
 
 def test_typical_ratio_refuses_what_has_no_logarithm():

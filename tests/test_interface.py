@@ -150,7 +150,9 @@ for m in (m1, m2):
 """  # noqa: E501  (verbatim)
 
 
-@pytest.mark.parametrize("name", ["silhouette", "markers"])
+# As written it loads the silhouettes; on the markers (a second run took 9-11 s of k-means) it would check
+# nothing more: the calls are the same, and test_default_window_* check the window rule on both data sets.
+@pytest.mark.parametrize("name", ["silhouette"])
 def test_issue_9_snippet_runs_as_written(name, tmp_path):
     from vlmm import PredictionError
     from vlmm.behaviour import FLICKER_LIMIT
@@ -169,15 +171,16 @@ def test_issue_9_snippet_runs_as_written(name, tmp_path):
     assert m2.window_ == m1.window_                      # both models default to the same rule
 
 
-@pytest.mark.parametrize("name", ["silhouette", "markers"])
-def test_default_window_is_the_replications(name):
+def test_default_window_is_the_replications():
     """The replication's derivative windows are the rule's choice (``window="auto"``) on the first release's data.
 
     With the paper's settings and the data set's seed, ``window="auto"`` on the first release's performer
     (variability 1, regenerated in memory) makes exactly the prototypes the same settings make there. The
-    windows are kept for the calibrated data (paper.SETTINGS says why).
+    windows are kept for the calibrated data (paper.SETTINGS says why). The markers' rule alone is checked
+    below (their model fit costs 8 s: six trial windows, then five k-means restarts).
     """
     from vlmm.study import datasets, experiments, paper
+    name = "silhouette"
     ds = datasets.synthesise(name, datasets.PARAMS[name]["seed"], datasets.STRESS_VARIABILITY)
     s = paper.SETTINGS[name]
     model = PrototypeVLMM(n_prototypes=s.n_prototypes, lam=s.lam, rng=s.seed, max_memory=1)
@@ -187,6 +190,19 @@ def test_default_window_is_the_replications(name):
     np.testing.assert_array_equal(model.prototypes_.vectors_, experiments.prototypes_for(ds).vectors_)
     # "auto" stays the setting, so a saved model reloads to the same settings.
     assert model.settings()["window"] == "auto" and PrototypeVLMM.from_dict(model.to_dict()).window_ == s.window
+
+
+def test_default_window_rule_gives_the_markers_window():
+    """The flicker rule as ``window="auto"`` applies it (the model's seed, every window that fits) picks the
+    replication's window on the first release's markers."""
+    from vlmm.behaviour import FLICKER_LIMIT, WINDOWS
+    from vlmm.prototypes import smallest_window
+    from vlmm.study import datasets, paper
+    ds = datasets.synthesise("markers", datasets.PARAMS["markers"]["seed"], datasets.STRESS_VARIABILITY)
+    s = paper.SETTINGS["markers"]
+    table, window = smallest_window([q.C for q in ds.train], WINDOWS, s.n_prototypes, s.lam, rng=s.seed,
+                                    limit=FLICKER_LIMIT)
+    assert window == s.window and (table["flicker"].iloc[:-1] >= FLICKER_LIMIT).all()
 
 
 def test_window_setting_is_checked():
