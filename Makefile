@@ -26,6 +26,10 @@ export TQDM_DISABLE := 1
 # are comparable and BLAS reductions are done the same way every run.
 export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
+# Python's bytecode and pytest's rewritten test modules are cached in __pycache__ (gitignored). A shell
+# that sets PYTHONDONTWRITEBYTECODE (some container images do) would have every pytest process rewrite
+# and recompile the ~40 test modules again: about 6 s of CPU each, measured with `pytest --collect-only`.
+unexport PYTHONDONTWRITEBYTECODE
 # The same numbers on every machine (tools/portability.py, `make portability`). The computations do not
 # hang on the BLAS kernel, the numba target, OpenCV's or libm's SIMD paths, or numpy's AVX2 paths: each
 # was measured (bench/portability.md). numpy's AVX-512 paths (SVML's exp, log, sin, ...) cannot be
