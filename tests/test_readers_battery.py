@@ -103,19 +103,27 @@ def test_c3d_directory_does_not_hang(c3d_bytes, tmp_path):
     assert f"{tmp_path / 'walk.c3d'} is a directory, not a file" in out
 
 
-@pytest.mark.parametrize("cut", [519, 516, 700, 4000, 20000, 31000])
-def test_c3d_cut_in_the_parameter_section_does_not_crash(cut, c3d_bytes, tmp_path):
-    # ezc3d 1.7.2 dies with a segmentation fault on the file cut at 519 bytes.
-    path = tmp_path / "cut.c3d"
-    path.write_bytes(c3d_bytes[:cut])
+CUTS = (519, 516, 700, 4000, 20000, 31000)
+
+
+def test_c3d_cut_in_the_parameter_section_does_not_crash(c3d_bytes, tmp_path):
+    # ezc3d 1.7.2 dies with a segmentation fault on the file cut at 519 bytes. Every cut in one child
+    # process (each child costs a second of start-up), one line per cut, in order.
+    for cut in CUTS:
+        (tmp_path / f"cut{cut}.c3d").write_bytes(c3d_bytes[:cut])
     out = in_child(f"""
         from vlmm import motion
-        try:
-            motion.read_c3d({str(path)!r})
-        except ValueError as exc:
-            print(exc)
+        for cut in {CUTS!r}:
+            try:
+                motion.read_c3d({str(tmp_path)!r} + f"/cut{{cut}}.c3d")
+                print("read")
+            except ValueError as exc:
+                print(exc)
     """, timeout=60)
-    assert f"{path} ends inside its parameter section" in out
+    lines = out.splitlines()
+    assert len(lines) == len(CUTS)
+    for cut, line in zip(CUTS, lines):
+        assert line.startswith(f"{tmp_path / f'cut{cut}.c3d'} ends inside its parameter section"), (cut, line)
 
 
 def test_c3d_parameter_section_sweep_neither_hangs_nor_crashes(c3d_bytes, tmp_path):
