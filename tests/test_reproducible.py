@@ -38,6 +38,8 @@ def test_regenerated_figures_match_committed():
     for path in committed:
         new = regen / path.name
         if path.suffix == ".png":
+            if new.read_bytes() == path.read_bytes():
+                continue  # the same bytes: the same image (decoding both and comparing took 3.7 s in all)
             result = compare_images(str(path), str(new), tol=PNG_TOLERANCE)
             assert result is None, f"{path.name} differs from its regeneration: {result}"
         elif path.suffix == ".gif":
