@@ -189,7 +189,8 @@ def test_the_committed_study_has_both_conditions(committed):
 
 def test_a_monte_carlo_draw_keeps_the_data_and_redraws_the_rest():
     """``draw`` changes the Monte Carlo and the synthesis only: the committed draw 0 has replicate 0's sizes,
-    not its prediction ratios (both committed files are checked against fresh runs above)."""
+    not its prediction ratios (replicate 0 of both data sets and the markers' draw 0 are checked against fresh
+    runs above)."""
     draws = pd.read_csv(COMMITTED_FIGURES / "monte_carlo_draws.csv")
     reps = pd.read_csv(COMMITTED_FIGURES / "calibrated_replicates.csv")
     for name in datasets.NAMES:
