@@ -109,21 +109,23 @@ CUTS = (519, 516, 700, 4000, 20000, 31000)
 def test_c3d_cut_in_the_parameter_section_does_not_crash(c3d_bytes, tmp_path):
     # ezc3d 1.7.2 dies with a segmentation fault on the file cut at 519 bytes. Every cut in one child
     # process (each child costs a second of start-up), one line per cut, in order.
-    for cut in CUTS:
-        (tmp_path / f"cut{cut}.c3d").write_bytes(c3d_bytes[:cut])
+    paths = [tmp_path / f"cut{cut}.c3d" for cut in CUTS]
+    for cut, path in zip(CUTS, paths):
+        path.write_bytes(c3d_bytes[:cut])
+    paths = [str(p) for p in paths]
     out = in_child(f"""
         from vlmm import motion
-        for cut in {CUTS!r}:
+        for path in {paths!r}:
             try:
-                motion.read_c3d({str(tmp_path)!r} + f"/cut{{cut}}.c3d")
+                motion.read_c3d(path)
                 print("read")
             except ValueError as exc:
                 print(exc)
     """, timeout=60)
     lines = out.splitlines()
     assert len(lines) == len(CUTS)
-    for cut, line in zip(CUTS, lines):
-        assert line.startswith(f"{tmp_path / f'cut{cut}.c3d'} ends inside its parameter section"), (cut, line)
+    for path, line in zip(paths, lines):
+        assert line.startswith(f"{path} ends inside its parameter section"), (path, line)
 
 
 def test_c3d_parameter_section_sweep_neither_hangs_nor_crashes(c3d_bytes, tmp_path):
