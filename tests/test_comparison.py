@@ -10,7 +10,7 @@ import precision
 import pytest
 
 from vlmm import recognition
-from vlmm.study import claims, comparison, paper
+from vlmm.study import claims, comparison, experiments, paper
 from vlmm.study.data import datasets
 from vlmm.study.paths import COMMITTED_FIGURES
 from vlmm.study.plotting import figures
@@ -346,7 +346,7 @@ def test_the_committed_table_is_what_the_committed_csvs_give(tmp_path):
     assert precision.same((COMMITTED_FIGURES / "table_paper_vs_replication.csv").read_bytes(), fresh)
 
 
-# ------------------------------------------------- the real recordings (notebook 09)
+# ---------------------------------------------- the real recordings (notebooks 09-11)
 #: sha256 of the real-motion rules' text and settings (REAL_RULES, NOT_APPLICABLE_RULES, REAL_SELECTION,
 #: GAIT_ROLLING), pinned before notebook 09 first ran the warm start, the rolling-origin settings, N by
 #: log-loss and the rolling-origin foot strikes: a change to a rule shows here.
@@ -358,3 +358,50 @@ def test_the_real_motion_rules_are_pinned():
     text = repr((comparison.REAL_RULES, comparison.NOT_APPLICABLE_RULES, comparison.REAL_SELECTION,
                  comparison.GAIT_ROLLING))
     assert hashlib.sha256(text.encode()).hexdigest()[:16] == REAL_RULES_DIGEST
+
+
+# ------------------------------------------- the settings chapter 09 hands to chapters 10 and 11
+def test_the_real_settings_read_back_every_bit(tmp_path):
+    """What notebook 09 chose is what notebooks 10 and 11 fit with: the same ints, None and the same floats."""
+    chosen = {"gait": dict(window=3, n_prototypes=32, lam=30 * 100 / 50 / 81, max_memory=5, key_speed=0.75,
+                           key_merge=1.0),
+              "acting": dict(window=None, n_prototypes=16, lam=30 * 30 / 50 / 27, max_memory=12, key_speed=0.45,
+                             key_merge=2.0)}
+    path = experiments.save_real_settings(chosen, tmp_path)
+    assert path == tmp_path / experiments.REAL_SETTINGS
+    back = experiments.real_settings(tmp_path)
+    assert back == chosen
+    assert [type(back[n]["window"]) for n in chosen] == [int, type(None)]
+    assert all(type(back[n]["lam"]) is float and type(back[n]["n_prototypes"]) is int for n in chosen)
+
+
+def test_the_real_settings_say_what_is_wrong(tmp_path):
+    with pytest.raises(ValueError, match=r"settings lack \{'gait': \['key_merge', 'key_speed'\]\}"):
+        experiments.save_real_settings({"gait": dict(window=3, n_prototypes=32, lam=1.0, max_memory=5)}, tmp_path)
+    with pytest.raises(ValueError, match="does not exist: notebook 09 writes it"):
+        experiments.real_settings(tmp_path)
+    (tmp_path / experiments.REAL_SETTINGS).write_text("dataset,window\ngait,3\n")
+    with pytest.raises(ValueError, match="has columns"):
+        experiments.real_settings(tmp_path)
+
+
+def test_the_committed_real_settings_are_one_row_per_recording():
+    settings = experiments.real_settings()
+    assert list(settings) == list(datasets.REAL)
+    assert set(experiments.REAL_HORIZON) == set(datasets.REAL)
+
+
+def test_real_models_are_the_models_chapter_09_fits():
+    """Prototype-level models on one prototype set, in chapter 09's order; the structured model when keys are set."""
+    from toy_behaviour import figure_eight
+
+    from vlmm import PrototypeVLMM
+    C = figure_eight(1200)
+    setting = dict(window=None, n_prototypes=12, lam=5.0, max_memory=3)
+    models = experiments.real_models(C, setting, (1, 2, 3), 1e-4)
+    assert list(models)[:2] == ["first-order", "prototype VLMM N=3"]
+    assert list(models)[2].startswith("prototype VLMM N=") and list(models)[2].endswith(" (log-loss)")
+    assert "structured" not in models
+    vlmm = PrototypeVLMM(max_memory=3, rng=0, n_init=2, window=None, n_prototypes=12, lam=5.0).fit(C)
+    np.testing.assert_array_equal(models["prototype VLMM N=3"].prototypes_.vectors_, vlmm.prototypes_.vectors_)
+    assert all(m.prototypes_ is models["prototype VLMM N=3"].prototypes_ for m in models.values())

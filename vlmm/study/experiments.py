@@ -120,7 +120,7 @@ def derivative_share(protos, sequences):
 
 
 
-# ------------------------------------------- the markers before their occlusion gaps (notebook 11)
+# ------------------------------------------- the markers before their occlusion gaps (notebook 14)
 def marker_ground_truth(split="test"):
     """The synthetic marker sequences as captured before their occlusion gaps, as C.
 
@@ -160,3 +160,96 @@ def marker_columns(names):
     if unknown:
         raise ValueError(f"unknown markers {unknown}; the markers are {MARKERS}")
     return np.array([3 * MARKERS.index(n) + k for n in names for k in range(3)])
+
+
+# ------------------------------------------- the real recordings' settings (notebooks 09-11)
+#: Where notebook 09 writes the settings it chose on each recording's training part, every bit (Python's
+#: shortest round-trip repr of each float), for notebooks 10 and 11 to fit the same models from.
+REAL_SETTINGS = "fig14_settings.csv"
+#: The prediction horizon in frames: 1 s of gait (about one stride) and 3 s of acting (the paper's horizon for its
+#: markers), for choosing the settings (notebook 09) and for the prediction error (notebook 10).
+REAL_HORIZON = {"gait": 100, "acting": 90}
+_REAL_COLUMNS = ("dataset", "window", "n_prototypes", "lam", "max_memory", "key_speed", "key_merge")
+
+
+def save_real_settings(settings, folder=None):
+    """Write notebook 09's chosen settings, one row per recording, so that they read back exactly.
+
+    Parameters
+    ----------
+    settings : dict of str to dict
+        Per recording: ``window`` (int or None), ``n_prototypes``, ``lam``, ``max_memory`` (N by E_T),
+        ``key_speed`` and ``key_merge``.
+    folder : path, optional
+        Default :data:`vlmm.study.paths.FIGURES`.
+    """
+    import pandas as pd
+
+    from .. import _io
+    from .paths import FIGURES
+    missing = {name: sorted(set(_REAL_COLUMNS[1:]) - set(s)) for name, s in settings.items()}
+    missing = {name: m for name, m in missing.items() if m}
+    if missing:
+        raise ValueError(f"settings lack {missing}")
+    frame = pd.DataFrame([dict(dataset=name, **{k: s[k] for k in _REAL_COLUMNS[1:]}) for name, s in settings.items()],
+                         columns=list(_REAL_COLUMNS))
+    frame["window"] = frame["window"].astype("Int64")           # an int, or empty for the central difference
+    path = Path(FIGURES if folder is None else folder) / REAL_SETTINGS
+    _io.write_csv(path, frame, float_format=None)               # repr: every bit, read back exactly
+    return path
+
+
+def real_settings(folder=None):
+    """The settings notebook 09 chose, as :func:`save_real_settings` wrote them (default: the committed file).
+
+    Returns
+    -------
+    dict of str to dict
+        Per recording: ``window`` (int or None), ``n_prototypes`` and ``max_memory`` (int), ``lam``,
+        ``key_speed`` and ``key_merge`` (float), bit for bit what was chosen.
+    """
+    import pandas as pd
+
+    from .paths import COMMITTED_FIGURES
+    path = Path(COMMITTED_FIGURES if folder is None else folder) / REAL_SETTINGS
+    if not path.exists():
+        raise ValueError(f"{path} does not exist: notebook 09 writes it (make figures)")
+    # As text, then Python's float() (correctly rounded), so that every float is the one written.
+    frame = pd.read_csv(path, dtype=str, keep_default_na=False)
+    if tuple(frame.columns) != _REAL_COLUMNS:
+        raise ValueError(f"{path} has columns {list(frame.columns)}, expected {list(_REAL_COLUMNS)}")
+    out = {}
+    for r in frame.itertuples(index=False):
+        out[r.dataset] = dict(window=int(r.window) if r.window else None, n_prototypes=int(r.n_prototypes),
+                              lam=float(r.lam), max_memory=int(r.max_memory), key_speed=float(r.key_speed),
+                              key_merge=float(r.key_merge))
+    return out
+
+
+def real_models(train, setting, logloss_max_memory, logloss_epsilon):
+    """The models notebook 09 fits on a recording's training part with its chosen settings.
+
+    The prototype VLMM with N by E_T (k-means with two restarts), the first-order model and the prototype VLMM
+    with N by its own held-out log-loss on its prototypes, and, when ``setting`` has ``key_speed`` and
+    ``key_merge``, the structured model on the same prototypes with M_k's N by cross-validation.
+
+    Returns
+    -------
+    dict of str to fitted model
+        ``"first-order"``, ``"prototype VLMM N=<N>"``, ``"prototype VLMM N=<N> (log-loss)"`` and
+        ``"structured"``, in that order.
+    """
+    from ..behaviour import PrototypeVLMM
+    from ..structured import StructuredModel
+    s = {k: setting[k] for k in ("window", "n_prototypes", "lam")}
+    vlmm = PrototypeVLMM(max_memory=setting["max_memory"], rng=0, n_init=2, **s).fit(train)
+    by_loss = PrototypeVLMM(prototypes=vlmm.prototypes_, max_memory=logloss_max_memory,
+                            epsilon=logloss_epsilon).fit(train)
+    models = {"first-order": PrototypeVLMM(prototypes=vlmm.prototypes_, max_memory=1, epsilon=0.0).fit(train),
+              f"prototype VLMM N={setting['max_memory']}": vlmm,
+              f"prototype VLMM N={by_loss.max_memory_} (log-loss)": by_loss}
+    if "key_speed" in setting and "key_merge" in setting:
+        models["structured"] = StructuredModel(prototypes=vlmm.prototypes_, max_memory="auto",
+                                               key_speed=setting["key_speed"],
+                                               key_merge=setting["key_merge"]).fit(train)
+    return models
