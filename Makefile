@@ -153,39 +153,48 @@ $(eval $(call notebook_rule,notebooks/06-structured-prediction.ipynb,$(FIG06),))
 FIG08 := figures/fig11_selection_epsilon.png
 $(eval $(call notebook_rule,notebooks/08-model-selection.ipynb,$(FIG08),))
 
-FIG09 := figures/fig14_real_motion.png figures/fig14_real_motion.csv figures/fig14_foot_strike.csv \
-	figures/fig14_foot_strike.png figures/fig14_memory_histograms.png figures/fig14_real_motion_synthesis.png \
-	figures/fig14_real_motion_synthesis.gif figures/fig14_real_motion_synthesis_gait.gif \
-	figures/fig14_comparisons.csv
+# Real motion in three chapters: 09 chooses the settings on the recordings' training parts and writes them
+# (every bit); 10 and 11 refit the same models from that file.
+FIG09 := figures/fig14_settings.csv
 $(eval $(call notebook_rule,notebooks/09-real-motion.ipynb,$(FIG09),$(REAL)))
 
-FIG10 := figures/fig12_recognition.png figures/fig12_recognition.csv figures/fig12_recognition_tasks.csv \
-	figures/fig12_online_delays.csv
-$(eval $(call notebook_rule,notebooks/10-recognition.ipynb,$(FIG10),$(REAL)))
+FIG10 := figures/fig14_real_motion.png figures/fig14_real_motion.csv figures/fig14_foot_strike.csv \
+	figures/fig14_foot_strike.png figures/fig14_comparisons.csv
+$(eval $(call notebook_rule,notebooks/10-real-motion-prediction.ipynb,$(FIG10),$(REAL) $(FIG09)))
 
-FIG11 := figures/fig13_occlusion.png figures/fig13_occlusion.csv figures/fig13_occlusion_paired.csv
-$(eval $(call notebook_rule,notebooks/11-tracking-help.ipynb,$(FIG11),))
+FIG11 := figures/fig14_memory_histograms.png figures/fig14_real_motion_synthesis.png \
+	figures/fig14_real_motion_synthesis.gif figures/fig14_real_motion_synthesis_gait.gif
+$(eval $(call notebook_rule,notebooks/11-real-motion-synthesis.ipynb,$(FIG11),$(REAL) $(FIG09)))
+
+FIG12 := figures/fig12_recognition.png figures/fig12_recognition.csv figures/fig12_online_delays.csv
+$(eval $(call notebook_rule,notebooks/12-recognition.ipynb,$(FIG12),))
+
+FIG13 := figures/fig12_recognition_tasks.csv
+$(eval $(call notebook_rule,notebooks/13-recognition-tasks.ipynb,$(FIG13),$(REAL)))
+
+FIG14 := figures/fig13_occlusion.png figures/fig13_occlusion.csv figures/fig13_occlusion_paired.csv
+$(eval $(call notebook_rule,notebooks/14-tracking-help.ipynb,$(FIG14),))
 
 # The table reads the CSVs the notebooks and the replicate study write.
 FIG07 := figures/table_paper_vs_replication.csv figures/table_paper_vs_replication.md figures/calibration.png
 $(eval $(call notebook_rule,notebooks/07-paper-vs-replication.ipynb,$(FIG07),\
 	figures/fig03_states.csv figures/fig05_structure.csv figures/fig08_states.csv \
 	figures/fig10_diagnosis.csv $(CLAIMS) figures/calibration.csv $(CALIBRATED) figures/fragility.csv figures/fragility_causes.csv \
-	$(FIG09) $(FIG10) $(FIG11)))
+	$(FIG10) $(FIG12) $(FIG13) $(FIG14)))
 
 # Worked solutions write no figures: a stamp per notebook records its run.
 SOLUTION_STAMPS := $(patsubst notebooks/solutions/%.ipynb,$(EXECUTED)/solutions/%.done,$(SOLUTIONS))
 $(EXECUTED)/solutions/%.done: notebooks/solutions/%.ipynb $(DATA) $(LIB) | $(STAMP)
 	$(call execute,$<)
 	mkdir -p $(dir $@) && touch $@
-# Solution 09 loads the real recordings: a normal prerequisite, as for notebook 09's
+# Solution 10 loads the real recordings: a normal prerequisite, as for notebook 10's
 # figures, so that it runs again when `make data` fetches them anew.
-$(EXECUTED)/solutions/09-real-motion-solutions.done: $(REAL)
+$(EXECUTED)/solutions/10-real-motion-prediction-solutions.done: $(REAL)
 solutions: $(SOLUTION_STAMPS)
 
 # Longest first, so that two jobs at a time keep both cores busy to the end.
-FIGURES := $(FIG09) $(FIG06) $(FIG10) $(FIG08) $(FIG05) $(FIG11) $(FIG03) $(FIG02) $(FIG04) \
-	$(FIG01) $(FIG00) $(CLAIMS) $(FIG07)
+FIGURES := $(FIG09) $(FIG06) $(FIG12) $(FIG08) $(FIG10) $(FIG14) $(FIG11) $(FIG05) $(FIG13) $(FIG03) \
+	$(FIG02) $(FIG04) $(FIG01) $(FIG00) $(CLAIMS) $(FIG07)
 # The README's generated blocks (tools/readme.py) are made from the table and the benchmark files, so
 # `make figures` leaves them in sync with what it wrote, and `make test` after it passes.
 READMES := README.md notebooks/README.md book/report.md book/benchmarks.md book/library.md
@@ -207,7 +216,7 @@ figures: $(FIGURES) $(READMES)
 # figures and CSVs.
 REGEN := $(CURDIR)/.tmp/figures
 PARALLEL := -n $(NPROC) --dist loadscope
-LONGEST := 09 06 10 08 11
+LONGEST := 06 08 09 12 10 14 11
 ORDERED := $(foreach n,$(LONGEST),$(filter notebooks/$(n)-%,$(NOTEBOOKS))) \
 	$(filter-out $(foreach n,$(LONGEST),notebooks/$(n)-%),$(NOTEBOOKS)) $(SOLUTIONS)
 test: $(STAMP) $(REAL)

@@ -115,8 +115,10 @@ def _same_bits(stored, v):
     return precision.same(_shown(float(stored) if stored else np.nan), _shown(v))
 
 
-@pytest.mark.parametrize("name,condition", [("silhouette", "calibrated"), ("markers", "calibrated"),
-                                            ("silhouette", "stress test"), ("markers", "stress test")])
+# The markers' calibrated replicate last, so that the Monte Carlo draw test after it finds its data and prototypes
+# in claims._data's cache (the same process under xdist's --dist loadscope): 3 s less.
+@pytest.mark.parametrize("name,condition", [("silhouette", "calibrated"), ("silhouette", "stress test"),
+                                            ("markers", "stress test"), ("markers", "calibrated")])
 def test_replicate_zero_is_reproduced(name, condition):
     """Re-run one replicate of the study from scratch: it must give the committed numbers, as written.
 

@@ -2,7 +2,7 @@
 
 Running the solutions is strict nbval's job (they are notebooks like the
 chapters); these tests check, without a kernel, that the material is wired
-together: each chapter 00-06 and 09 ends with its exercises and links its solution
+together: each chapter 00-06 and 10 ends with its exercises and links its solution
 notebook, each core chapter (00-06) has an exercise in which the student
 implements a piece of the method, checked by :mod:`vlmm.course`, each
 solution checks its answers with asserts on computed values and has stored
@@ -19,7 +19,7 @@ import pytest
 from vlmm.study.paths import ROOT
 
 NOTEBOOKS = ROOT / "notebooks"
-CHAPTERS = sorted([*NOTEBOOKS.glob("0[0-6]-*.ipynb"), *NOTEBOOKS.glob("09-*.ipynb")])
+CHAPTERS = sorted([*NOTEBOOKS.glob("0[0-6]-*.ipynb"), *NOTEBOOKS.glob("10-*.ipynb")])
 WIDGET = "application/vnd.jupyter.widget-view+json"
 
 
@@ -34,7 +34,7 @@ def markdown(nb):
 
 
 def test_every_teaching_chapter_has_exercises():
-    assert [p.name[:2] for p in CHAPTERS] == ["00", "01", "02", "03", "04", "05", "06", "09"]
+    assert [p.name[:2] for p in CHAPTERS] == ["00", "01", "02", "03", "04", "05", "06", "10"]
 
 
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=lambda p: p.stem)

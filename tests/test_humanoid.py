@@ -1,4 +1,4 @@
-"""The off-screen humanoid (vlmm/study/plotting/humanoid.py): skeletons, rendering, GIFs and notebook 09's strips."""
+"""The off-screen humanoid (vlmm/study/plotting/humanoid.py): skeletons, rendering, GIFs and notebook 11's strips."""
 import matplotlib
 import numpy as np
 import pytest

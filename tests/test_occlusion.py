@@ -286,7 +286,7 @@ def test_gaps_without_overlap_keep_their_frames_either_side_apart():
 
 
 #: sha256 of the occlusion rules' text and settings, pinned on 2026-12-17 before the amended rules (the best
-#: fill with the same information, gaps that do not overlap, paired intervals) were first run (notebook 11).
+#: fill with the same information, gaps that do not overlap, paired intervals) were first run (notebook 11, now chapter 14).
 RULES_DIGEST = "b5cac060207193ad"
 
 

@@ -85,11 +85,11 @@ def test_every_picture_and_link_exists(doc):
 def test_the_guide_s_study_time_totals_are_the_sums_of_its_table():
     guide = GUIDE.read_text()
     minutes = {int(n): int(m) for n, m in re.findall(r"(?m)^\| \[(\d\d) · .*\| (\d+) min \|$", guide)}
-    assert sorted(minutes) == list(range(12)), "every chapter has a study time"
+    assert sorted(minutes) == list(range(15)), "every chapter has a study time"
     core = sum(m for n, m in minutes.items() if n <= 6)
     optional = sum(m for n, m in minutes.items() if n >= 7)
     assert f"core chapters (00–06) take\n**{core} min**" in guide
-    assert f"the optional ones (07–11) **{optional} min**" in guide
+    assert f"the optional ones (07–14) **{optional} min**" in guide
 
 
 def test_the_examples_run(tmp_path, monkeypatch, capsys):

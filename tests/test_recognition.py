@@ -257,7 +257,7 @@ def test_bad_input(toy):
 
 # ------------------------------------------------- the harder task and the majority baseline
 #: sha256 of the recognition rules' text and settings, pinned on 2026-12-17 before the fresh-performer task
-#: and the majority and N = 0 baselines were first run (notebook 10): a change to a rule shows here.
+#: and the majority and N = 0 baselines were first run (notebook 10, now chapter 12): a change to a rule shows here.
 RULES_DIGEST = "09a6fde0d8cfbefd"
 
 
@@ -268,7 +268,7 @@ def _rules_text():
 
 
 #: sha256 of the rules of the GunPoint and order (memory) tasks and their settings, pinned on 2026-12-17
-#: before either task was first run (notebook 10).
+#: before either task was first run (notebook 10, now chapter 13).
 TASK_RULES_DIGEST = "09fa9b1816f02685"
 
 

@@ -87,15 +87,15 @@ GALLERY = [
      "and N, with n-gram and HMM baselines; ε and N chosen by cross-validation on training data.",
      None, ["08"]),
     ("fig14_real_motion.png", "(beyond the paper)", "Real motion capture (treadmill gait, acting): "
-     "the Fig. 4 / Fig. 10 comparison and predicting the next foot strike.", "real motion", ["09"]),
+     "the Fig. 4 / Fig. 10 comparison and predicting the next foot strike.", "real motion", ["10"]),
     ("fig12_recognition.png", "(beyond the paper)", "Recognition, which the paper claims: offline "
      "classification of held-out segments and of fresh performers' first 0.3 s, against the first-order model, "
      "the bag of prototypes (N = 0), an HMM and the majority class, and online recognition frame by frame.",
-     "recognition", ["10"]),
+     "recognition", ["12", "13"]),
     ("fig13_occlusion.png", "(beyond the paper)", "Help for tracking, which the paper claims: filling "
      "occlusion gaps with the behaviour model against interpolations and against fills with the same "
      "information (a training-data lookup, Hermite, ridge regression; causally, the first-order model).",
-     "tracking help", ["11"]),
+     "tracking help", ["14"]),
     ("fig00_pfsa.png", "(primer)", "A VLMM as an automaton, on a toy routine.", None, ["00"]),
 ]
 NOTEBOOKS = {p.name[:2]: p.name for p in (ROOT / "notebooks").glob("[0-9][0-9]-*.ipynb")}

@@ -230,7 +230,7 @@ REAL_RULES = {
 
 
 #: When a real-motion comparison is "not applicable" rather than judged, by what the training part shows
-#: (measured in notebook 09 and stored beside each comparison in ``fig14_comparisons.csv``: ``n_symbols``,
+#: (measured in notebook 10 and stored beside each comparison in ``fig14_comparisons.csv``: ``n_symbols``,
 #: ``n_templates``, ``max_successors``). A model that has only one way to continue from every symbol of its
 #: training data cannot be the paper's model at work: memory (the VLMM) needs a symbol with more than one
 #: successor to make a difference, and the structured model (Section 4) needs a key left by more than one
@@ -356,7 +356,7 @@ def _real_motion(rows, folder):
 
 
 def _measured_claims(rows, folder):
-    """The paper's closing claims it never measured: recognition and help for tracking (notebooks 10, 11)."""
+    """The paper's closing claims it never measured: recognition and help for tracking (notebooks 12-14)."""
     for prefix, verdicts, name in (("recognition", recognition_verdicts, "fig12_recognition.csv"),
                                    ("recognition", recognition_baseline_verdicts, "fig12_recognition.csv"),
                                    ("recognition", recognition_task_verdicts, "fig12_recognition_tasks.csv"),
@@ -418,7 +418,7 @@ def compact_html(table):
     return head + "".join(rows) + "</tbody></table>"
 
 
-# ------------------------------------------------------------- recognition (notebook 10)
+# ------------------------------------------------------- recognition (notebooks 12, 13)
 OFFLINE_LEVEL = 0.9
 ONLINE_LEVEL = 0.8
 SIGNIFICANCE = 0.05
@@ -718,7 +718,7 @@ def recognition_verdicts(table):
     return pd.DataFrame([dict(rule=r, text=RECOGNITION_RULES[r], values=v, verdict=verdict) for r, verdict, v in rows])
 
 
-# ------------------------------------------------------------- tracking help (notebook 11)
+# ------------------------------------------------------------- tracking help (notebook 14)
 LONG_S = 1.0
 SHORT_S = 0.5
 #: The rules for the paper-versus-replication table's "beyond the paper" rows, each the paper's claim (the
@@ -732,7 +732,7 @@ SHORT_S = 0.5
 #: (last value, constant velocity, the first-order model's extrapolation: vlmm.occlusion.CAUSAL). "The best"
 #: is, at each case and gap length, the baseline with the lowest mean error there: chosen on the test gaps,
 #: which makes "holds" harder and "fails" easier (the smallest of several test means is biased low), and a
-#: rule fails if any one of its intervals lies above 1, with no correction for multiplicity (notebook 11
+#: rule fails if any one of its intervals lies above 1, with no correction for multiplicity (notebook 14
 #: says which baseline that was at every case and gap).
 OCCLUSION_RULES = {
     "occlusion_bridge": f"at every gap of {LONG_S:g} s and longer, in every case, the bridge's mean error is "

@@ -1,4 +1,4 @@
-"""The recognition tasks that go past the paper's data (notebook 10): GunPoint and the order task.
+"""The recognition tasks that go past the paper's data (notebook 13): GunPoint and the order task.
 
 Every choice is made on training data by the rules of
 :data:`vlmm.study.comparison.TASK_RULES`, written and pinned before either task was run.
@@ -24,7 +24,7 @@ from .data import datasets, orders
 
 
 def _epsilon(max_memory):
-    return paper.EPSILON if max_memory > 1 else 0.0          # N <= 1: every context kept, as notebook 10 does
+    return paper.EPSILON if max_memory > 1 else 0.0          # N <= 1: every context kept, as notebook 13 does
 
 
 def gunpoint_lam(train):

@@ -1,4 +1,4 @@
-"""Routines of the same marker movements in another order: the task that needs memory (notebook 10).
+"""Routines of the same marker movements in another order: the task that needs memory (notebook 13).
 
 Three units, each leaving the neutral pose and coming back to it: E1; E2 with
 the squat S inside (down, arms up twice, up); E3 with the twist S inside (in,

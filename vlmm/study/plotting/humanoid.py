@@ -193,7 +193,7 @@ def animate(poses, path, fps=25, window_size=(260, 340), skeleton=HUMANOID):
 
 
 def synthesis_strips(X_gait, X_acting, fps_gait, fps_acting, source="the prototype VLMM"):
-    """Synthesised gait and acting on one figure (notebook 09): side-view sticks and rendered humanoids.
+    """Synthesised gait and acting on one figure (notebook 11): side-view sticks and rendered humanoids.
 
     (a) The whole gait sequence every 0.1 s as stick figures
     (:func:`vlmm.study.plotting.stick.gait_strip`), (b) its first second rendered

@@ -1,5 +1,5 @@
 """Figures of the measurements beyond the paper: recognition (Figure 12), occlusion filling (Figure 13)
-and predicting the next foot strike on real gait (notebook 09).
+and predicting the next foot strike on real gait (notebook 10).
 
 Imported on its own (``from vlmm.study.plotting import measured``); the house style
 is :func:`vlmm.study.plotting.setup`.
