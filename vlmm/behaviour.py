@@ -143,9 +143,9 @@ class BehaviourModel(Estimator):
     here (the paper's, for its own data) and ``max_memory=5`` (the paper's N)
     were chosen on, or for, the synthetic stand-ins of the paper's data. On
     other data they can be far from best: on a real motion capture (notebook
-    09) the flicker rule's window made the prototype VLMM worse than first
-    order where the plain central difference (``window=None``) made it
-    better. Choose them on your own training sequences by held-out
+    09, acting) held-out error on the training part preferred the plain
+    central difference (``window=None``) to the flicker rule's 11-frame
+    window. Choose them on your own training sequences by held-out
     prediction error with :func:`vlmm.tuning.select` (rolling origin, warm
     start), and N also by the VLMM's own held-out log-loss
     (``max_memory=(1, 2, 3, 5, 8)``, a grid: :class:`vlmm.VLMM`).

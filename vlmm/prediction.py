@@ -428,9 +428,9 @@ class FrameErrors:
         """Per predicted frame: the sum of its continuations' errors and their number, each shape (n, horizon)."""
         valid = np.isfinite(self.errors)
         shape = (self.frame.size, self.errors.shape[1])
-        # np.bincount over the flattened (frame, T) cell, not np.add.at (1.75 s of notebook 09's 18 s under
-        # cProfile): both add each cell's terms one at a time in the order of the draws, in float64, so the
-        # sums are the same.
+        # np.bincount over the flattened (frame, T) cell, not np.add.at (1.75 s of the real-motion notebook's 18 s
+        # under cProfile, before it was split): both add each cell's terms one at a time in the order of the draws,
+        # in float64, so the sums are the same.
         cell = (np.asarray(self.row, np.int64)[:, None] * shape[1] + np.arange(shape[1])).ravel()
         cells = shape[0] * shape[1]
         total = np.bincount(cell, np.where(valid, self.errors, 0).astype(np.float64).ravel(), minlength=cells)
