@@ -81,12 +81,23 @@ $(STAMP): requirements.txt pyproject.toml
 data: | $(STAMP)
 	$(BIN)/python -m vlmm.study.data --regenerate silhouette markers gait acting gunpoint
 	touch $(DATA) $(REAL)
+	$(SYNTHESISE_FRESH)
 $(DATA): $(SYNTH) $(CALIBRATED) | $(STAMP)
 	$(BIN)/python -m vlmm.study.data silhouette markers
 	touch $@
 $(REAL): | $(STAMP)
 	$(BIN)/python -m vlmm.study.data gait acting gunpoint
 	touch $@
+# Chapter 12's fresh performers (comparison.FRESH_SEEDS, both data sets), synthesised once into the cache
+# (datasets.synthesise(cache=True), keyed by everything they depend on), so that the chapter does not render
+# and track them on its first run (33.5 s cold, 25.1 s warm, measured alone). The stamp lives in the cache's
+# folder and goes with it; with no cache the chapter synthesises them itself, as before.
+FRESH := .cache/synthetic/.fresh
+SYNTHESISE_FRESH = $(BIN)/python -c "from vlmm.study import comparison, datasets; \
+	[datasets.synthesise(n, s, cache=True) for n in datasets.NAMES for s in comparison.FRESH_SEEDS]" \
+	&& mkdir -p $(dir $(FRESH)) && touch $(FRESH)
+$(FRESH): $(DATA) $(STUDY_LIB) | $(STAMP)
+	$(SYNTHESISE_FRESH)
 
 # ---- figures: one rule per notebook, its figures as a grouped target ----------
 # A notebook's figures depend on the notebook, the data and the library; the
@@ -167,7 +178,7 @@ FIG11 := figures/fig14_memory_histograms.png figures/fig14_real_motion_synthesis
 $(eval $(call notebook_rule,notebooks/11-real-motion-synthesis.ipynb,$(FIG11),$(REAL) $(FIG09)))
 
 FIG12 := figures/fig12_recognition.png figures/fig12_recognition.csv figures/fig12_online_delays.csv
-$(eval $(call notebook_rule,notebooks/12-recognition.ipynb,$(FIG12),))
+$(eval $(call notebook_rule,notebooks/12-recognition.ipynb,$(FIG12),$(FRESH)))
 
 FIG13 := figures/fig12_recognition_tasks.csv
 $(eval $(call notebook_rule,notebooks/13-recognition-tasks.ipynb,$(FIG13),$(REAL)))
