@@ -224,7 +224,10 @@ figures: $(FIGURES) $(READMES)
 # longest chapters first (bench/notebook_timings.md) and in the order given, so that the workers finish
 # together: two sessions one after the other left a core idle at the end of each. nbval writes the figures it
 # regenerates to .tmp/figures (never over the committed ones); the last step compares them with the committed
-# figures and CSVs.
+# figures and CSVs. Each notebook's kernel is forked from a process per worker that has already imported the
+# third-party stack (tools/kernel_fork.py, loaded by pyproject.toml's addopts): a new kernel spends 4-5 s of
+# CPU on start-up and imports, 23 times. `VLMM_FORK_KERNELS=0 make test` starts a new process for each;
+# `make figures` always does, so nbval's comparison of outputs also checks that the two agree.
 REGEN := $(CURDIR)/.tmp/figures
 PARALLEL := -n $(NPROC) --dist loadscope
 LONGEST := 06 08 09 12 10 14 11

@@ -1,4 +1,5 @@
-"""Build timings (`make bench`): every notebook alone, a full rebuild, a rebuild with nothing to do, make test.
+"""Build timings (`make bench`): every notebook alone, a full rebuild, a rebuild with nothing to do, make test
+(with kernels forked from a preloaded process, as it runs, and with new ones).
 
 Each notebook is executed on its own (one after another, into a scratch copy,
 its figures into a scratch folder), as a student rerunning a chapter would, by
@@ -118,6 +119,8 @@ def main():
     after = git_status()
     t_noop = timed(make + ["figures"], env=ENV)
     t_test = timed(make + ["test"], env=ENV)
+    # The same with a new process for every notebook's kernel, for the saving of tools/kernel_fork.py.
+    t_test_new = timed(make + ["test"], env=dict(ENV, VLMM_FORK_KERNELS="0"))
     changed = sorted(set(after.splitlines()) - set(before.splitlines()))
     reference_after = speed_reference(python, ENV)
 
@@ -136,7 +139,10 @@ def main():
              f"part of `make figures`, which reads its committed CSVs) | {t_calibration:.0f} s | – |",
              f"| `make figures` again | nothing changed, nothing to do | {t_noop:.2f} s | {NOOP_BUDGET} s |",
              f"| `make test` | unit, property and doctest tests, strict nbval over every notebook and "
-             f"solution, figure comparison | {t_test:.0f} s | {TEST_BUDGET} s |",
+             f"solution, figure comparison (each notebook's kernel forked from a process that has imported "
+             f"the third-party stack: `tools/kernel_fork.py`) | {t_test:.0f} s | {TEST_BUDGET} s |",
+             f"| `VLMM_FORK_KERNELS=0 make test` | the same, each kernel a new process | {t_test_new:.0f} s "
+             f"| – |",
              f"| speed reference | a fixed one-core workload like a chapter's (`bench/bench_build.py`), median of 3 runs, before the "
              f"chapters and after `make test`: how fast this machine was meanwhile (its speed drifts) "
              f"| {reference_before:.2f} s, {reference_after:.2f} s | – |", "",
