@@ -13,12 +13,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tools import kernel_fork  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the fork is used on Linux only")
+# The fork is refused (and these tests would see new kernels) where numpy starts threads when imported or
+# the hash seed is random; ``make test`` sets both, and there the tests run.
+needs_make_test = pytest.mark.skipif(
+    os.environ.get("PYTHONHASHSEED", "random") == "random" or os.environ.get("OPENBLAS_NUM_THREADS") != "1",
+    reason="run by make test (PYTHONHASHSEED and OPENBLAS_NUM_THREADS=1 set)")
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 
 # What a notebook could see of how its kernel was started, after importing what the notebooks import.
 PROBE = r"""
-%matplotlib inline
 import json, os, signal, sys, threading, warnings
 import numpy as np, pandas as pd, matplotlib, matplotlib.pyplot as plt, scipy.stats, sklearn.cluster, numba
 import vlmm
@@ -82,7 +86,18 @@ def _original():
     return launcher.launch_kernel
 
 
-def test_forked_kernel_sees_what_a_new_kernel_sees():
+@pytest.fixture
+def own_zygote():
+    """A zygote of the test's own, started in the environment the test has set (and closed after it)."""
+    with kernel_fork.own_zygote():
+        yield
+
+
+@needs_make_test
+def test_forked_kernel_sees_what_a_new_kernel_sees(monkeypatch, own_zygote):
+    # Without MPLBACKEND (make sets it to Agg), where ipykernel sets the inline backend before the first
+    # cell, and with no ``%matplotlib`` line, as in 7 of the notebooks.
+    monkeypatch.delenv("MPLBACKEND", raising=False)
     fresh_kind, fresh = _run(_original(), PROBE)
     forked_kind, forked = _run(kernel_fork.forking_launch_kernel(_original()), PROBE)
     assert (fresh_kind, forked_kind) == ("Popen", "ForkedKernel"), kernel_fork.fallbacks
@@ -97,8 +112,10 @@ def test_forked_kernel_sees_what_a_new_kernel_sees():
     assert {k: (fresh_env.get(k), forked_env.get(k)) for k in set(fresh_env) | set(forked_env)
             if fresh_env.get(k) != forked_env.get(k)} == {}
     assert forked == fresh
+    assert fresh["backend"] == "module://matplotlib_inline.backend_inline"
 
 
+@needs_make_test
 def test_forked_kernel_is_interrupted_and_killed_as_its_process_group():
     km, kc = _start(kernel_fork.forking_launch_kernel(_original()))
     try:
@@ -127,7 +144,30 @@ def test_forked_kernel_is_interrupted_and_killed_as_its_process_group():
 def test_launches_it_cannot_fork_are_jupyter_clients_own():
     seen = []
     launch = kernel_fork.forking_launch_kernel(lambda cmd, **kw: seen.append(cmd) or "launched")
-    assert launch(["/bin/echo", "-m", "ipykernel_launcher"], env=dict(os.environ)) == "launched"
-    env = dict(os.environ, OMP_NUM_THREADS="7")   # read at import: a forked kernel would not see it
-    assert launch([sys.executable, "-m", "ipykernel_launcher", "-f", "x.json"], env=env) == "launched"
-    assert len(seen) == 2
+    kernel, quiet = [sys.executable, "-m", "ipykernel_launcher", "-f", "x.json"], subprocess.DEVNULL
+    env = dict(os.environ, PYTHONHASHSEED="0")
+    assert launch(["/bin/echo", "-m", "ipykernel_launcher"], env=env, stderr=quiet) == "launched"
+    assert launch(kernel, env=env) == "launched"   # its standard error asked for: not /dev/null
+    assert launch(kernel, env=env, stderr=quiet, stdout=subprocess.PIPE) == "launched"
+    unseeded = {k: v for k, v in env.items() if k != "PYTHONHASHSEED"}
+    assert launch(kernel, env=unseeded, stderr=quiet) == "launched"
+    assert kernel_fork.fallbacks[-1] == "PYTHONHASHSEED is not set"
+    # read at import: a forked kernel would not see it
+    assert launch(kernel, env=dict(env, OMP_NUM_THREADS="7"), stderr=quiet) == "launched"
+    assert "OMP_NUM_THREADS" in kernel_fork.fallbacks[-1]
+    assert len(seen) == 5
+
+
+@pytest.mark.parametrize("script, message", [
+    ("import sys, time; sys.stdin.readline(); time.sleep(60)", "did not answer in 1 s"),
+    ("import sys, time; sys.stdin.readline(); print('hello', flush=True); time.sleep(60)", "not understood"),
+    ("import sys; sys.stdin.readline()", "exited"),
+])
+def test_a_zygote_that_does_not_answer_costs_a_fallback_not_a_hang(script, message):
+    zygote = kernel_fork.Zygote([sys.executable, "-c", script])   # a stand-in that misbehaves
+    try:
+        with pytest.raises(OSError, match=message):
+            zygote.ask(timeout=1, op="poll", pid=1)
+        assert zygote.process.wait(timeout=10) is not None   # killed, or gone by itself
+    finally:
+        zygote.close()

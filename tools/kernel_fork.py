@@ -11,11 +11,15 @@ of it that runs ``python -m ipykernel_launcher`` as a new process would. The lib
 (``vlmm``) is never imported by the zygote: each notebook imports it itself, in its own kernel.
 ``make bench`` times ``make test`` both ways (bench/timings.md).
 
-What stays as it was: each notebook still has a process of its own (its own memory, globals, random
-state and working directory), in a session and process group of its own as jupyter_client makes them,
-with the environment jupyter_client gives it; the kernel is the same ipykernel started by the same
-command. What differs: modules the zygote imported are already in ``sys.modules`` when the first cell
-runs, and the warning filters they install come after the kernel's own one instead of before it.
+What stays as it was: each notebook still has a process of its own (its own memory, globals and working
+directory, numpy's global random state and ``random``'s drawn anew), in a session and process group of
+its own as jupyter_client makes them, with the environment jupyter_client gives it; the kernel is the
+same ipykernel started by the same command. What differs: modules the zygote imported are already in
+``sys.modules`` when the first cell runs; the warning filters they install come after the kernel's own
+one instead of before it; the variables they set in the environment on import (scikit-learn's
+``KMP_DUPLICATE_LIB_OK`` and ``KMP_INIT_AT_FORK``) are set even for a notebook that does not import
+them; and the kernel's standard output is ``/dev/null`` rather than the pytest worker's (ipykernel
+sends what is written to it to the notebook either way).
 tests/test_kernel_fork.py compares what a notebook can see (pandas' and matplotlib's settings, the
 environment, signals, threads, warning filters, IPython's hooks, numba's target) in a new kernel and
 in a forked one. And ``make figures`` runs every notebook in new kernels (``tools/execute.py``) while
@@ -27,18 +31,29 @@ The fork is used only where it is safe, and every other launch is jupyter_client
 - on Linux (``os.fork``, ``prctl``), for the command ``[sys.executable, "-m", "ipykernel_launcher", ...]``;
 - when the environment asked for is the zygote's, apart from the two variables set per launch (below),
   so that nothing read at import time (thread counts, ``MPLBACKEND``, numpy's CPU features, numba's
-  target) can differ;
+  target) can differ; where ``MPLBACKEND`` is not set, the zygote sets it before importing matplotlib
+  to what ipykernel sets before a kernel's first cell (matplotlib reads it when imported);
+- when ``PYTHONHASHSEED`` is set (``make test`` sets it): a new kernel without it would draw a hash seed
+  of its own, and a forked one cannot;
+- when the kernel's standard input and output are left as they are and its standard error goes to
+  ``/dev/null``, as nbval asks;
 - while the zygote runs one thread (``/proc/self/task``), so no lock is copied held;
 - unless ``VLMM_FORK_KERNELS=0``.
 Why a launch was not forked is kept in ``fallbacks``.
 
 The zygote dies with its pytest worker (``PR_SET_PDEATHSIG``) or when the worker closes its pipe, and
-each kernel dies with the zygote, so an interrupted run leaves no process behind.
+each kernel dies with the zygote, so an interrupted run leaves no process behind. The zygote ignores
+Ctrl-C (its worker ends it); its kernels get Python's usual handler back. It answers on a copy of its
+standard output taken before any import, so nothing a module prints can garble a reply; a reply that
+does not come in time or cannot be read costs a fallback (and the zygote), never a hang.
 """
+import contextlib
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
 
 # Third-party modules the notebooks' kernels import (directly or through vlmm). Not those that look at
@@ -64,6 +79,8 @@ _PR_SET_PDEATHSIG = 1
 # reads them when imported, and the kernel gets them as asked. (JPY_PARENT_PID is read at import, by
 # ipykernel.kernelapp: the zygote sets it as jupyter_client does, to the pytest worker's pid.)
 _PER_LAUNCH = ("JPY_SESSION_NAME", "PYTEST_CURRENT_TEST")
+# What ipykernel sets, where MPLBACKEND is not set, before a kernel's first cell (IPKernelApp.init_gui_pylab).
+_INLINE = "module://matplotlib_inline.backend_inline"
 
 
 def _comparable(env):
@@ -73,7 +90,6 @@ def _comparable(env):
 def _die_with_parent(parent):
     """Ask the kernel to SIGKILL this process when its parent exits; False when that is not possible."""
     import ctypes
-    import signal
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         if libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
@@ -92,11 +108,11 @@ def _threads():
         return 0
 
 
-def _run_kernel(request, ready_w, set_by_imports):
+def _run_kernel(request, ready_w, set_by_imports, zygote):
     """In the forked child: become what ``Popen(argv, start_new_session=True, env=..., cwd=...)`` makes,
     then run ``-m ipykernel_launcher`` as Python's ``-m`` does, and exit with its status."""
     import runpy
-    zygote = os.getppid()
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # the zygote ignores it; a new process not
     os.setsid()
     if not _die_with_parent(zygote):
         raise SystemExit(70)   # before "ok": the zygote reaps it and the launch falls back
@@ -108,6 +124,8 @@ def _run_kernel(request, ready_w, set_by_imports):
     os.environ.clear()
     os.environ.update(request["env"])
     os.environ.update(set_by_imports)   # as a new kernel importing those modules would have them
+    if "numpy" in sys.modules:   # (``random`` is reseeded in a forked child by Python itself)
+        sys.modules["numpy"].random.seed()   # fresh entropy, as numpy's import draws for a new process
     module = request["argv"][2]
     sys.argv = [module] + request["argv"][3:]
     sys.path[0] = os.getcwd()   # what ``python -m`` puts first
@@ -150,9 +168,16 @@ def _serve():
     parent = os.getppid()
     if not _die_with_parent(parent) and os.getppid() != parent:
         return
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C reaches the worker's group; the worker ends us
+    # Replies go to a copy of the pipe to the worker; what anything writes to standard output goes to
+    # standard error.
+    replies = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)
     os.environ["JPY_PARENT_PID"] = str(parent)
     before = dict(os.environ)
     env = _comparable(before)
+    if not os.environ.get("MPLBACKEND"):
+        os.environ["MPLBACKEND"] = _INLINE   # (so in set_by_imports: each kernel is given it, as ipykernel would)
     for name in PRELOAD:
         try:
             _import_pandas() if name == "pandas" else __import__(name)
@@ -169,7 +194,7 @@ def _serve():
         pass
     # (scikit-learn sets KMP_DUPLICATE_LIB_OK and KMP_INIT_AT_FORK when imported)
     set_by_imports = {k: v for k, v in os.environ.items() if before.get(k) != v}
-    requests, replies = sys.stdin.buffer, sys.stdout.buffer
+    requests = sys.stdin.buffer
     children = set()
     for line in requests:
         request = json.loads(line)
@@ -177,23 +202,12 @@ def _serve():
         if request["op"] == "fork":
             differ = sorted(k for k in set(env) | set(_comparable(request["env"]))
                             if env.get(k) != request["env"].get(k))
-            if differ or _threads() != 1:
-                reply = {"pid": None, "why": f"environment differs in {differ}" if differ else "threads"}
+            if differ:
+                reply = {"pid": None, "why": f"environment differs in {differ}"}
+            elif _threads() != 1:
+                reply = {"pid": None, "why": "threads"}
             else:
-                ready_r, ready_w = os.pipe()
-                replies.flush()
-                pid = os.fork()
-                if pid == 0:
-                    os.close(ready_r)
-                    _run_kernel(request, ready_w, set_by_imports)
-                os.close(ready_w)
-                ok = os.read(ready_r, 2) == b"ok"
-                os.close(ready_r)
-                if ok:
-                    children.add(pid)
-                else:
-                    os.waitpid(pid, 0)
-                reply = {"pid": pid} if ok else {"pid": None, "why": "the child could not set itself up"}
+                reply = _fork(request, set_by_imports, children, replies)
         elif request["op"] == "poll":
             pid = request["pid"]
             done, status = os.waitpid(pid, os.WNOHANG) if pid in children else (pid, 0)
@@ -204,38 +218,79 @@ def _serve():
         replies.flush()
 
 
+def _fork(request, set_by_imports, children, replies):
+    zygote = os.getpid()
+    try:
+        ready_r, ready_w = os.pipe()
+    except OSError as exc:
+        return {"pid": None, "why": f"os.pipe: {exc}"}
+    replies.flush()
+    try:
+        pid = os.fork()
+    except OSError as exc:
+        os.close(ready_r)
+        os.close(ready_w)
+        return {"pid": None, "why": f"os.fork: {exc}"}
+    if pid == 0:
+        os.close(ready_r)
+        replies.close()   # (flushed above) the worker's pipe is the zygote's alone
+        _run_kernel(request, ready_w, set_by_imports, zygote)
+    os.close(ready_w)
+    ok = os.read(ready_r, 2) == b"ok"
+    os.close(ready_r)
+    if not ok:
+        os.waitpid(pid, 0)
+        return {"pid": None, "why": "the child could not set itself up"}
+    children.add(pid)
+    return {"pid": pid}
+
+
 # ---- in the pytest worker ------------------------------------------------------------------------------
 
-class _Zygote:
-    def __init__(self):
-        self.process = subprocess.Popen([sys.executable, os.path.abspath(__file__)], stdin=subprocess.PIPE,
-                                        stdout=subprocess.PIPE, env=os.environ.copy(), cwd=os.getcwd())
+class Zygote:
+    """The worker's end of a zygote: ``argv`` (this file, run by this Python) started in the current
+    environment and directory, asked one JSON line at a time."""
+
+    def __init__(self, argv=None):
+        argv = [sys.executable, os.path.abspath(__file__)] if argv is None else list(argv)
+        self.process = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        env=os.environ.copy(), cwd=os.getcwd())
+        self._lock = threading.Lock()   # one request and its reply at a time
 
     def ask(self, timeout=120, **request):
-        """Send one request and read its reply; OSError (and the zygote killed) if none comes in time,
-        so that a stuck zygote costs a fallback to new kernels, never a hung ``make test``."""
+        """Send one request and read its reply; OSError (and the zygote killed) if none comes in time
+        or it cannot be read, so that a stuck zygote costs a fallback to new kernels, never a hung
+        ``make test``."""
         import select
-        try:
-            self.process.stdin.write(json.dumps(request).encode() + b"\n")
-            self.process.stdin.flush()
-        except BrokenPipeError as exc:
-            raise OSError("the kernel zygote exited") from exc
-        if not select.select([self.process.stdout], [], [], timeout)[0]:
-            self.process.kill()
-            raise OSError(f"the kernel zygote did not answer in {timeout} s")
-        line = self.process.stdout.readline()
-        if not line:
-            raise OSError("the kernel zygote exited")
-        return json.loads(line)
+        with self._lock:
+            try:
+                self.process.stdin.write(json.dumps(request).encode() + b"\n")
+                self.process.stdin.flush()
+            except BrokenPipeError as exc:
+                raise OSError("the kernel zygote exited") from exc
+            if not select.select([self.process.stdout], [], [], timeout)[0]:
+                self.process.kill()
+                raise OSError(f"the kernel zygote did not answer in {timeout} s")
+            line = self.process.stdout.readline()
+            if not line:
+                raise OSError("the kernel zygote exited")
+            try:
+                reply = json.loads(line)
+            except ValueError:
+                self.process.kill()
+                raise OSError(f"the kernel zygote's reply was not understood: {line[:200]!r}") from None
+            return reply
 
     def close(self):
-        if self.process.poll() is None:
-            self.process.stdin.close()
-            try:
-                self.process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
+        try:
+            self.process.stdin.close()   # the zygote's cue to exit
+        except BrokenPipeError:
+            pass
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
         self.process.stdout.close()
 
 
@@ -269,11 +324,9 @@ class ForkedKernel:
             os.kill(self.pid, signum)
 
     def terminate(self):
-        import signal
         self.send_signal(signal.SIGTERM)
 
     def kill(self):
-        import signal
         self.send_signal(signal.SIGKILL)
 
 
@@ -281,16 +334,37 @@ _zygote = None
 fallbacks = []   # why a launch was not forked (for tests and for a look when make test is slow)
 
 
+@contextlib.contextmanager
+def own_zygote():
+    """Within this block, forked kernels come from a zygote of their own, started (at the first launch) in
+    the environment of that moment, and closed at the end; the worker's zygote is left as it was."""
+    global _zygote
+    saved, _zygote = _zygote, None
+    try:
+        yield
+    finally:
+        if _zygote is not None:
+            _zygote.close()
+        _zygote = saved
+
+
+def _to_devnull(stream):
+    return stream == subprocess.DEVNULL or getattr(stream, "name", None) == os.devnull
+
+
 def forking_launch_kernel(original):
     def launch_kernel(cmd, stdin=None, stdout=None, stderr=None, env=None, independent=False, cwd=None,
                       **kw):
         global _zygote
         forkable = (not independent and not kw and env is not None and len(cmd) >= 3
-                    and cmd[0] == sys.executable and cmd[1:3] == ["-m", "ipykernel_launcher"])
-        if forkable:
+                    and cmd[0] == sys.executable and cmd[1:3] == ["-m", "ipykernel_launcher"]
+                    and stdin is None and stdout is None and _to_devnull(stderr))
+        if forkable and env.get("PYTHONHASHSEED", "random") == "random":
+            fallbacks.append("PYTHONHASHSEED is not set")
+        elif forkable:
             try:
                 if _zygote is None:
-                    _zygote = _Zygote()
+                    _zygote = Zygote()
                 env = dict(env)
                 env["JPY_PARENT_PID"] = str(os.getpid())
                 reply = _zygote.ask(op="fork", argv=list(cmd), env=env,
