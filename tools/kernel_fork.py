@@ -88,7 +88,7 @@ def _comparable(env):
 
 
 def _die_with_parent(parent):
-    """Ask the kernel to SIGKILL this process when its parent exits; False when that is not possible."""
+    """Ask Linux to SIGKILL this process when its parent exits; False when that is not possible."""
     import ctypes
     try:
         libc = ctypes.CDLL(None, use_errno=True)
@@ -112,7 +112,7 @@ def _run_kernel(request, ready_w, set_by_imports, zygote):
     """In the forked child: become what ``Popen(argv, start_new_session=True, env=..., cwd=...)`` makes,
     then run ``-m ipykernel_launcher`` as Python's ``-m`` does, and exit with its status."""
     import runpy
-    signal.signal(signal.SIGINT, signal.default_int_handler)   # the zygote ignores it; a new process not
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # as in a new process
     os.setsid()
     if not _die_with_parent(zygote):
         raise SystemExit(70)   # before "ok": the zygote reaps it and the launch falls back
